@@ -1,0 +1,181 @@
+"""Poincare-map tools: fixed points by Newton, finite-difference Jacobians, eigenvalues,
+and direct iteration of a perturbation (the second method that confirms a verdict).
+
+A *map* here is any callable ``f(x) -> x_next`` on a 1-D float array that returns an
+array of the same shape, or an array containing NaN when the model fails during the
+step (fall, backwards motion, ...). All functions are model-agnostic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+MapFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """Result of :func:`find_fixed_point`.
+
+    Attributes:
+        x: the fixed point (NaN-filled if Newton failed).
+        residual: ``max|f(x) - x|`` at the returned point.
+        iterations: Newton iterations used.
+        converged: True when ``residual <= tol``.
+        jacobian: ``df/dx`` at ``x`` by central differences (NaN if not converged).
+        eigenvalues: eigenvalues of ``jacobian``.
+        message: why Newton stopped.
+    """
+
+    x: np.ndarray
+    residual: float
+    iterations: int
+    converged: bool
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray
+    message: str
+
+    @property
+    def max_abs_eigenvalue(self) -> float:
+        """Spectral radius of the Jacobian (NaN if unknown)."""
+        return float(np.max(np.abs(self.eigenvalues))) if self.eigenvalues.size else float("nan")
+
+    @property
+    def stable(self) -> bool:
+        """Converged and every eigenvalue strictly inside the unit circle."""
+        return bool(self.converged and self.max_abs_eigenvalue < 1.0)
+
+
+def jacobian_fd(f: MapFn, x: np.ndarray, step: float | np.ndarray = 1e-6) -> np.ndarray:
+    """Central finite-difference Jacobian ``J[i, j] = d f_i / d x_j`` at ``x``.
+
+    ``step`` is the absolute perturbation per coordinate (scalar or per-coordinate).
+    Returns NaN entries where the map fails on a perturbed point.
+    """
+    x = np.asarray(x, dtype=float)
+    h = np.broadcast_to(np.asarray(step, dtype=float), x.shape)
+    n = x.size
+    jac = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = h[j]
+        jac[:, j] = (np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2.0 * h[j])
+    return jac
+
+
+def find_fixed_point(
+    f: MapFn,
+    x0: np.ndarray,
+    *,
+    tol: float = 1e-11,
+    max_iter: int = 30,
+    fd_step: float | np.ndarray = 1e-6,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> FixedPoint:
+    """Solve ``f(x) = x`` by damped Newton iteration from ``x0``.
+
+    The Newton matrix ``J - I`` uses the central-difference Jacobian. A step that makes
+    the map fail (NaN) or increases the residual is halved up to 20 times. ``bounds``
+    (lo, hi) clips iterates into the model's valid domain.
+    """
+    x = np.array(x0, dtype=float)
+    n = x.size
+
+    def clip(z):
+        return z if bounds is None else np.clip(z, bounds[0], bounds[1])
+
+    x = clip(x)
+    fx = np.asarray(f(x), dtype=float)
+    nan = np.full(n, np.nan)
+    nan_j = np.full((n, n), np.nan)
+    if not np.all(np.isfinite(fx)):
+        return FixedPoint(nan, np.inf, 0, False, nan_j, np.full(n, np.nan), "map fails at x0")
+    r = fx - x
+    res = float(np.max(np.abs(r)))
+    it = 0
+    message = "converged"
+    while res > tol and it < max_iter:
+        it += 1
+        jac = jacobian_fd(f, x, fd_step)
+        if not np.all(np.isfinite(jac)):
+            message = "map fails next to the iterate (Jacobian undefined)"
+            break
+        try:
+            dx = np.linalg.solve(jac - np.eye(n), -r)
+        except np.linalg.LinAlgError:
+            message = "singular Newton matrix"
+            break
+        lam = 1.0
+        for _ in range(20):
+            xn = clip(x + lam * dx)
+            fn = np.asarray(f(xn), dtype=float)
+            if np.all(np.isfinite(fn)):
+                rn = fn - xn
+                resn = float(np.max(np.abs(rn)))
+                if resn < res or resn <= tol:
+                    break
+            lam *= 0.5
+        else:
+            message = "line search failed"
+            break
+        x, r, res = xn, rn, resn
+    converged = res <= tol
+    if not converged and message == "converged":
+        message = f"no convergence in {max_iter} iterations (residual {res:.3g})"
+    if converged:
+        jac = jacobian_fd(f, x, fd_step)
+        eig = np.linalg.eigvals(jac) if np.all(np.isfinite(jac)) else np.full(n, np.nan)
+        return FixedPoint(x, res, it, True, jac, eig, "converged")
+    return FixedPoint(x, res, it, False, nan_j, np.full(n, np.nan), message)
+
+
+@dataclass(frozen=True)
+class PerturbationTrace:
+    """Direct iteration of ``x* + delta`` under the map.
+
+    Attributes:
+        deviations: ``|x_k - x*|`` (max-norm) for k = 0..n, NaN after a failure.
+        failed_at: iteration index at which the model failed, or -1.
+    """
+
+    deviations: np.ndarray
+    failed_at: int
+
+    @property
+    def growth_per_iteration(self) -> float:
+        """Geometric-mean growth factor of the deviation over the iterations that ran.
+
+        Estimated from the last half of the finite trace, where the slowest (dominant)
+        mode has taken over; comparable to the spectral radius of the Jacobian.
+        """
+        d = self.deviations[np.isfinite(self.deviations)]
+        d = d[d > 0]
+        if d.size < 3:
+            return float("nan")
+        half = d.size // 2
+        tail = d[half:]
+        return float((tail[-1] / tail[0]) ** (1.0 / (tail.size - 1)))
+
+    @property
+    def converges(self) -> bool:
+        """True when the trace ran to the end without failure and ended smaller than it began."""
+        return bool(self.failed_at < 0 and self.deviations[-1] < self.deviations[0])
+
+
+def iterate_perturbation(
+    f: MapFn, x_star: np.ndarray, delta: np.ndarray, n_iter: int = 50
+) -> PerturbationTrace:
+    """Iterate ``f`` ``n_iter`` times from ``x_star + delta``; record the deviations."""
+    x_star = np.asarray(x_star, dtype=float)
+    x = x_star + np.asarray(delta, dtype=float)
+    dev = np.full(n_iter + 1, np.nan)
+    dev[0] = float(np.max(np.abs(x - x_star)))
+    for k in range(1, n_iter + 1):
+        x = np.asarray(f(x), dtype=float)
+        if not np.all(np.isfinite(x)):
+            return PerturbationTrace(dev, k)
+        dev[k] = float(np.max(np.abs(x - x_star)))
+    return PerturbationTrace(dev, -1)

@@ -1,0 +1,66 @@
+"""Input validation shared by every public function and CLI subcommand.
+
+Every check raises :class:`InputError` (a ``ValueError``) whose message is one
+sentence naming the field, the value received and what is allowed. The CLI maps
+``InputError`` to exit status 2; anything else is a bug and is not masked.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+
+class InputError(ValueError):
+    """A user-supplied value is out of its allowed range or of the wrong type."""
+
+
+def _fmt(value: object) -> str:
+    return repr(value) if not isinstance(value, float) else f"{value:g}"
+
+
+def check_real(
+    field: str,
+    value: object,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float:
+    """Return ``value`` as a finite float inside the given bounds, or raise InputError.
+
+    ``lo``/``hi`` are inclusive unless ``lo_open``/``hi_open`` is set.
+    """
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise InputError(f"{field} must be a real number, got {_fmt(value)}.")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"{field} must be finite, got {_fmt(x)}.")
+    bad = (
+        lo is not None and (x <= lo if lo_open else x < lo)
+    ) or (hi is not None and (x >= hi if hi_open else x > hi))
+    if bad:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        raise InputError(f"{field} must lie in {left}{lo_s}, {hi_s}{right}, got {_fmt(x)}.")
+    return x
+
+
+def check_positive(field: str, value: object) -> float:
+    """Return ``value`` as a finite float > 0, or raise InputError."""
+    return check_real(field, value, lo=0.0, lo_open=True)
+
+
+def check_int(field: str, value: object, *, lo: int | None = None, hi: int | None = None) -> int:
+    """Return ``value`` as an int inside [lo, hi], or raise InputError."""
+    if isinstance(value, bool) or not isinstance(value, Integral):
+        raise InputError(f"{field} must be an integer, got {_fmt(value)}.")
+    n = int(value)
+    if (lo is not None and n < lo) or (hi is not None and n > hi):
+        lo_s = "-inf" if lo is None else str(lo)
+        hi_s = "inf" if hi is None else str(hi)
+        raise InputError(f"{field} must be an integer in [{lo_s}, {hi_s}], got {n}.")
+    return n
