@@ -1,0 +1,498 @@
+"""Deadbeat running control of the SLIP template: touchdown angle (and energy) per hop.
+
+Each flight phase the controller asks the template which touchdown angle ``alpha`` (rad, from
+the horizontal, foot ahead) brings the *next* apex to a target height above the ground it will
+land on, given that ground's height. With a target speed as well, it also picks the energy
+input (the spring rest-length step ``d`` at maximum compression, see
+:mod:`leg_sim.templates.slip`) so height and speed are both held.
+
+The two-target problem is one-dimensional: the energy to add, ``m g (y* + h) + m v*^2 / 2 - E``,
+is fixed by the targets, and the leg length at the bottom of stance does not depend on ``d``,
+so for every ``alpha`` the step ``d`` follows in closed form
+(:func:`leg_sim.templates.slip.apex_map_energy`); once the energy is right, reaching the target
+height means reaching the target speed. Both modes are therefore a root find on ``alpha``
+alone on the accurate apex map (scan, then Brent).
+
+Infeasible targets never raise: the result carries the closest reachable next apex (height),
+``feasible=False`` and a message. Only malformed input raises
+:class:`~leg_sim.validation.InputError`.
+
+Units: m, m/s, rad, J, s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.optimize import brentq, minimize_scalar
+
+from leg_sim.templates.slip import (
+    MAX_STANCE_HALF_PERIODS,
+    OK,
+    STATUS_NAMES,
+    SlipParams,
+    apex_map,
+    apex_map_kernel,
+)
+from leg_sim.validation import InputError, check_real
+
+#: Touchdown angles the deadbeat searches (rad, from the horizontal).
+ALPHA_SEARCH = (math.radians(20.0), math.radians(88.0))
+#: Coarse scan step before the Brent refinement (rad).
+ALPHA_SCAN_STEP = math.radians(2.0)
+#: A solution counts as feasible when the predicted apex is this close to the target (m).
+FEASIBLE_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class RunningDeadbeat:
+    """The deadbeat decision for one hop.
+
+    Attributes:
+        alpha: touchdown angle from the horizontal, foot ahead (rad).
+        rest_length_change: rest-length step at maximum compression (m; 0 without target speed).
+        energy_input: energy added in stance (J).
+        predicted_apex: next apex above the landing ground that this decision gives (m;
+            NaN if no touchdown angle gives a valid step).
+        predicted_speed: forward speed at that apex (m/s).
+        feasible: True when the prediction meets the target(s).
+        message: why it is infeasible, or "ok".
+        foot_x: predicted foot contact point relative to the current apex (m).
+        touchdown_time: predicted apex-to-touchdown time (s).
+    """
+
+    alpha: float
+    rest_length_change: float
+    energy_input: float
+    predicted_apex: float
+    predicted_speed: float
+    feasible: bool
+    message: str
+    foot_x: float = float("nan")
+    touchdown_time: float = float("nan")
+
+
+def _check_state(params, apex_height, speed, ground_height, target_apex, target_speed):
+    if not isinstance(params, SlipParams):
+        raise InputError(f"params must be a SlipParams, got {type(params).__name__}.")
+    y0 = check_real("apex_height", apex_height)
+    v0 = check_real("speed", speed, lo=0.0)
+    h = check_real("ground_height", ground_height)
+    yt = check_real("target_apex", target_apex, lo=0.0, lo_open=True)
+    vt = None if target_speed is None else check_real("target_speed", target_speed, lo=0.0)
+    return y0, v0, h, yt, vt
+
+
+def required_energy_input(
+    params: SlipParams,
+    apex_height: float,
+    speed: float,
+    ground_height: float,
+    target_apex: float,
+    target_speed: float,
+) -> float:
+    """Energy (J) the stance must add to go from the apex (height above the current ground, m;
+    speed, m/s) to the target apex (above the landing ground ``ground_height``, m) and speed."""
+    p = params
+    return p.energy(ground_height + target_apex, target_speed) - p.energy(apex_height, speed)
+
+
+class _Map:
+    """The accurate map at a fixed state as a function of alpha (kernel called directly)."""
+
+    def __init__(self, params: SlipParams, y0, v0, h, energy_mode: bool, dE: float):
+        p = params
+        self.args = (
+            p.stiffness,
+            p.mass,
+            p.rest_length,
+            p.gravity,
+            p.accurate_dt,
+            MAX_STANCE_HALF_PERIODS * math.pi / p.omega,
+        )
+        self.y0, self.v0, self.h, self.mode, self.dE = y0, v0, h, energy_mode, dE
+
+    def __call__(self, alpha: float):
+        return apex_map_kernel(self.y0, self.v0, alpha, self.h, 0.0, self.mode, self.dE, *self.args)
+
+    def usable(self, out) -> bool:
+        """Reached the apex, and (energy mode) delivered the requested energy."""
+        if int(out[0]) != OK:
+            return False
+        return not self.mode or abs(out[5] - self.dE) <= 1e-9 * max(1.0, abs(self.dE))
+
+
+def running_deadbeat(
+    params: SlipParams,
+    apex_height: float,
+    speed: float,
+    ground_height: float,
+    target_apex: float,
+    target_speed: float | None = None,
+    *,
+    alpha_bounds: tuple[float, float] = ALPHA_SEARCH,
+) -> RunningDeadbeat:
+    """One-step deadbeat touchdown angle (and energy input) on the accurate SLIP map.
+
+    Args:
+        params: SLIP parameters.
+        apex_height: current apex height above the current (takeoff) ground (m).
+        speed: current forward speed at apex (m/s).
+        ground_height: landing ground minus current ground (m).
+        target_apex: wanted next apex height above the landing ground (m).
+        target_speed: wanted next apex speed (m/s). None: no energy input (d = 0) and the speed
+            follows from energy conservation.
+        alpha_bounds: touchdown angles searched (rad).
+
+    Returns:
+        :class:`RunningDeadbeat`. When several angles hit the target, the flattest root on the
+        branch where the next apex falls as alpha grows (the ordinary running branch) is
+        taken; at low speed the map turns up again near a vertical leg, and that second root
+        is used only if there is no other. Infeasible targets give the closest reachable next
+        apex height with ``feasible=False``.
+    """
+    y0, v0, h, yt, vt = _check_state(
+        params, apex_height, speed, ground_height, target_apex, target_speed
+    )
+    a_lo = check_real(
+        "alpha_bounds[0]", alpha_bounds[0], lo=0.0, hi=math.pi / 2, lo_open=True, hi_open=True
+    )
+    a_hi = check_real(
+        "alpha_bounds[1]", alpha_bounds[1], lo=a_lo, hi=math.pi / 2, lo_open=True, hi_open=True
+    )
+    energy_mode = vt is not None
+    dE = required_energy_input(params, y0, v0, h, yt, vt) if energy_mode else 0.0
+    fmap = _Map(params, y0, v0, h, energy_mode, dE)
+    n = max(3, int(math.ceil((a_hi - a_lo) / ALPHA_SCAN_STEP)) + 1)
+    grid = np.linspace(a_lo, a_hi, n)
+    outs = [fmap(a) for a in grid]
+    use = np.array([fmap.usable(o) for o in outs])
+    err = np.array([o[1] - yt if u else np.nan for o, u in zip(outs, use, strict=True)])
+
+    def decision(alpha: float, out, feasible: bool, message: str) -> RunningDeadbeat:
+        ok = int(out[0]) == OK
+        return RunningDeadbeat(
+            alpha=float(alpha),
+            rest_length_change=float(out[13]),
+            energy_input=float(out[5]),
+            predicted_apex=float(out[1]) if ok else math.nan,
+            predicted_speed=float(out[2]) if ok else math.nan,
+            feasible=feasible,
+            message=message,
+            foot_x=float(out[8]),
+            touchdown_time=float(out[10]),
+        )
+
+    # Brackets: consecutive usable scan points with a sign change. The falling branch (next
+    # apex decreases as alpha grows: err > 0 then < 0) is the ordinary running branch; take its
+    # flattest root, and a root on a rising branch (near-vertical legs at low speed) only if the
+    # falling branch has none.
+    def f(a):
+        o = fmap(a)
+        return o[1] - yt if int(o[0]) == OK else math.nan
+
+    brackets = [
+        i
+        for i in range(n - 1)
+        if use[i] and use[i + 1] and (err[i] == 0.0 or err[i] * err[i + 1] < 0.0)
+    ]
+    brackets.sort(key=lambda i: (not err[i] >= 0.0, i))
+    for i in brackets:
+        try:
+            a_star = brentq(f, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-15, maxiter=200)
+        except ValueError:  # NaN inside the bracket: try the next one
+            continue
+        out = fmap(a_star)
+        if fmap.usable(out) and abs(out[1] - yt) <= FEASIBLE_TOL:
+            return decision(a_star, out, True, "ok")
+    # Infeasible: the usable angle whose next apex is closest to the target.
+    if not np.any(use):
+        # Nothing gives a valid step: report the flattest angle that touches down, if any.
+        codes = [int(o[0]) for o in outs]
+        reasons = sorted({STATUS_NAMES[c] for c in codes})
+        i = int(np.argmax(np.asarray(codes) != STATUS_NAMES.index("no_touchdown")))
+        if energy_mode and any(c == OK for c in codes):
+            msg = "target energy cannot be delivered (more to remove than the spring holds)"
+        else:
+            msg = (
+                f"no touchdown angle in the search range gives a valid step ({', '.join(reasons)})"
+            )
+        return decision(grid[i], outs[i], False, msg)
+    i = int(np.nanargmin(np.abs(err)))
+    lo_i, hi_i = max(i - 1, 0), min(i + 1, n - 1)
+
+    def g(a):
+        o = fmap(a)
+        return abs(o[1] - yt) if fmap.usable(o) else 1e9
+
+    r = minimize_scalar(
+        g, bounds=(grid[lo_i], grid[hi_i]), method="bounded", options={"xatol": 1e-10}
+    )
+    a_best = float(r.x) if r.fun <= abs(err[i]) else float(grid[i])
+    out = fmap(a_best)
+    side = "above" if out[1] > yt else "below"
+    return decision(
+        a_best, out, False, f"target apex unreachable; closest next apex is {out[1]:.4f} m ({side})"
+    )
+
+
+# --------------------------------------------------------------------------- table
+
+
+@njit(cache=True)
+def _cell_index(lo, step, n, q):
+    """Flat C-order index of the grid cell holding ``q`` (dims with one node count once);
+    -1 outside the grid."""
+    D = n.size
+    flat = 0
+    for j in range(D):
+        if n[j] == 1:
+            continue
+        u = (q[j] - lo[j]) / step[j]
+        if u < -1e-9 or u > n[j] - 1 + 1e-9:
+            return -1
+        c = min(max(int(math.floor(u)), 0), n[j] - 2)
+        flat = flat * (n[j] - 1) + c
+    return flat
+
+
+@njit(cache=True)
+def _interp(values, lo, step, n, q, bad_cells):
+    """Tensor-product local cubic (4-point Lagrange) interpolation on a regular grid.
+
+    ``values`` is flat (C order) over dims with ``n[j]`` nodes starting at ``lo[j]`` spaced
+    ``step[j]``; dims with 1 node are constant, with 2-3 nodes linear. Returns NaN when the
+    query is outside the grid, falls in a cell flagged in ``bad_cells`` (flat over cells,
+    see :func:`_cell_index`), or any node used is NaN.
+    """
+    D = n.size
+    cell = _cell_index(lo, step, n, q)
+    if cell < 0 or bad_cells[cell]:
+        return math.nan
+    idx = np.zeros((D, 4), dtype=np.int64)
+    w = np.zeros((D, 4))
+    cnt = np.zeros(D, dtype=np.int64)
+    for j in range(D):
+        if n[j] == 1:
+            cnt[j] = 1
+            idx[j, 0] = 0
+            w[j, 0] = 1.0
+            continue
+        u = (q[j] - lo[j]) / step[j]
+        if u < -1e-9 or u > n[j] - 1 + 1e-9:
+            return math.nan
+        u = min(max(u, 0.0), n[j] - 1.0)
+        if n[j] < 4:
+            i0 = min(int(math.floor(u)), n[j] - 2)
+            t = u - i0
+            cnt[j] = 2
+            idx[j, 0] = i0
+            idx[j, 1] = i0 + 1
+            w[j, 0] = 1.0 - t
+            w[j, 1] = t
+            continue
+        i0 = min(max(int(math.floor(u)) - 1, 0), n[j] - 4)
+        t = u - i0  # nodes at 0, 1, 2, 3
+        cnt[j] = 4
+        for a in range(4):
+            idx[j, a] = i0 + a
+            wa = 1.0
+            for b in range(4):
+                if b != a:
+                    wa *= (t - b) / (a - b)
+            w[j, a] = wa
+    stride = np.ones(D, dtype=np.int64)
+    for j in range(D - 2, -1, -1):
+        stride[j] = stride[j + 1] * n[j + 1]
+    total = 1
+    for j in range(D):
+        total *= cnt[j]
+    acc = 0.0
+    for c in range(total):
+        rem = c
+        flat = 0
+        wt = 1.0
+        for j in range(D - 1, -1, -1):
+            a = rem % cnt[j]
+            rem //= cnt[j]
+            flat += idx[j, a] * stride[j]
+            wt *= w[j, a]
+        val = values[flat]
+        if math.isnan(val):
+            return math.nan
+        acc += wt * val
+    return acc
+
+
+def _axis(field: str, rng, n: int) -> np.ndarray:
+    lo, hi = float(rng[0]), float(rng[1])
+    check_real(f"{field}[0]", lo)
+    check_real(f"{field}[1]", hi, lo=lo)
+    if hi == lo:
+        return np.array([lo])
+    if n < 2:
+        raise InputError(f"{field} spans an interval, so its node count must be >= 2, got {n}.")
+    return np.linspace(lo, hi, n)
+
+
+class RunningDeadbeatTable:
+    """Precomputed deadbeat decisions with fast interpolation (< 50 us per call).
+
+    The map depends on the apex height only through the height above the *landing* ground,
+    ``apex_height - ground_height``, so the table spans (relative apex height, speed, target
+    apex[, target speed]). Nodes are exact :func:`running_deadbeat` solutions; queries use
+    tensor-product local cubic interpolation of ``alpha`` (and ``rest_length_change``). At
+    build time every cell is checked at its centre against the exact solver; cells where the
+    interpolated angle is off by more than ``cell_tolerance`` (folds of the map, where two
+    roots merge and the angle has a square-root singularity) or the centre is infeasible are
+    flagged. A query outside the table, in a flagged cell, next to an infeasible node, or in
+    another mode than the table was built for falls back to the exact solver (counted in
+    :attr:`misses`), so the call never fails in the control loop.
+
+    Args:
+        params: SLIP parameters.
+        relative_apex: (lo, hi) apex height above the landing ground (m).
+        speed: (lo, hi) apex speed (m/s).
+        target_apex: (lo, hi) target apex height (m); lo == hi makes that axis a single value.
+        target_speed: None (height-only table, d = 0) or (lo, hi) target speed (m/s).
+        nodes: node counts per axis (relative apex, speed, target apex, target speed).
+        cell_tolerance: largest accepted centre-of-cell angle error (rad).
+    """
+
+    def __init__(
+        self,
+        params: SlipParams,
+        *,
+        relative_apex: tuple[float, float] = (0.85, 1.35),
+        speed: tuple[float, float] = (4.0, 6.0),
+        target_apex: tuple[float, float] = (1.0, 1.0),
+        target_speed: tuple[float, float] | None = (5.0, 5.0),
+        nodes: tuple[int, int, int, int] = (21, 17, 5, 5),
+        cell_tolerance: float = 2e-4,
+    ) -> None:
+        if not isinstance(params, SlipParams):
+            raise InputError(f"params must be a SlipParams, got {type(params).__name__}.")
+        self.params = params
+        axes = [
+            _axis("relative_apex", relative_apex, nodes[0]),
+            _axis("speed", speed, nodes[1]),
+            _axis("target_apex", target_apex, nodes[2]),
+        ]
+        if axes[1][0] < 0:
+            raise InputError(f"speed must be >= 0, got {axes[1][0]:g}.")
+        if axes[2][0] <= 0:
+            raise InputError(f"target_apex must be > 0, got {axes[2][0]:g}.")
+        self.energy_mode = target_speed is not None
+        if self.energy_mode:
+            axes.append(_axis("target_speed", target_speed, nodes[3]))
+        self.axes = axes
+        self._lo = np.array([a[0] for a in axes])
+        self._n = np.array([a.size for a in axes], dtype=np.int64)
+        self._step = np.array([(a[-1] - a[0]) / (a.size - 1) if a.size > 1 else 1.0 for a in axes])
+        shape = tuple(int(x) for x in self._n)
+        alpha = np.full(shape, np.nan)
+        drest = np.full(shape, np.nan)
+        for ix in np.ndindex(*shape):
+            q = [axes[j][ix[j]] for j in range(len(axes))]
+            r = running_deadbeat(params, q[0], q[1], 0.0, q[2], q[3] if self.energy_mode else None)
+            if r.feasible:
+                alpha[ix] = r.alpha
+                drest[ix] = r.rest_length_change
+        self.alpha_nodes = alpha
+        self.rest_length_change_nodes = drest
+        self._alpha_flat = np.ascontiguousarray(alpha.ravel())
+        self._d_flat = np.ascontiguousarray(drest.ravel())
+        cells = tuple(max(int(x) - 1, 1) for x in self._n)
+        self._bad = np.zeros(int(np.prod(cells)), dtype=np.bool_)
+        tol = check_real("cell_tolerance", cell_tolerance, lo=0.0, lo_open=True)
+        for cx in np.ndindex(*cells):
+            q = np.array(
+                [
+                    axes[j][0] + (cx[j] + 0.5) * self._step[j] if axes[j].size > 1 else axes[j][0]
+                    for j in range(len(axes))
+                ]
+            )
+            flat = _cell_index(self._lo, self._step, self._n, q)
+            a_int = _interp(self._alpha_flat, self._lo, self._step, self._n, q, self._bad)
+            if math.isnan(a_int):
+                self._bad[flat] = True
+                continue
+            r = running_deadbeat(params, q[0], q[1], 0.0, q[2], q[3] if self.energy_mode else None)
+            if not r.feasible or abs(r.alpha - a_int) > tol:
+                self._bad[flat] = True
+        self.misses = 0
+        self(
+            params,
+            float(self._lo[0]),
+            float(self._lo[1]),
+            0.0,
+            float(self._lo[2]),
+            float(self._lo[3]) if self.energy_mode else None,
+        )  # compile / warm up
+        self.misses = 0
+
+    @property
+    def feasible_fraction(self) -> float:
+        """Fraction of table nodes with a feasible deadbeat solution."""
+        return float(np.mean(np.isfinite(self.alpha_nodes)))
+
+    @property
+    def usable_cell_fraction(self) -> float:
+        """Fraction of table cells answered by interpolation (the rest use the exact solver)."""
+        return float(1.0 - np.mean(self._bad))
+
+    def __call__(
+        self,
+        params: SlipParams | None,
+        apex_height: float,
+        speed: float,
+        ground_height: float,
+        target_apex: float,
+        target_speed: float | None = None,
+    ) -> RunningDeadbeat:
+        """Same signature and result as :func:`running_deadbeat` (``params`` may be None, meaning
+        the table's own; a different one raises InputError)."""
+        if params is not None and params != self.params:
+            raise InputError("params must equal the parameters the table was built with.")
+        p = self.params
+        y0, v0, h, yt, vt = _check_state(
+            p, apex_height, speed, ground_height, target_apex, target_speed
+        )
+        if (vt is not None) == self.energy_mode:
+            q = np.array([y0 - h, v0, yt, vt]) if self.energy_mode else np.array([y0 - h, v0, yt])
+            a = _interp(self._alpha_flat, self._lo, self._step, self._n, q, self._bad)
+            if not math.isnan(a):
+                if self.energy_mode:
+                    d = _interp(self._d_flat, self._lo, self._step, self._n, q, self._bad)
+                    e = required_energy_input(p, y0, v0, h, yt, vt)
+                    return RunningDeadbeat(a, d, e, yt, vt, True, "ok (table)")
+                v1 = p.speed_at(p.energy(y0 - h, v0), yt)
+                return RunningDeadbeat(a, 0.0, 0.0, yt, v1, True, "ok (table)")
+        self.misses += 1
+        return running_deadbeat(p, y0, v0, h, yt, vt)
+
+    def max_error(self, n_samples: int = 200, seed: int = 0) -> tuple[float, float]:
+        """Largest |alpha_table - alpha_exact| (rad) over random in-table feasible queries, and
+        the largest next-apex height error (m) that the table's decision gives on the exact map.
+        """
+        rng = np.random.default_rng(seed)
+        worst_a, worst_y = 0.0, 0.0
+        hi = self._lo + self._step * (self._n - 1)
+        for _ in range(n_samples):
+            q = rng.uniform(self._lo, hi)
+            vt = float(q[3]) if self.energy_mode else None
+            ex = running_deadbeat(self.params, q[0], q[1], 0.0, q[2], vt)
+            if not ex.feasible:
+                continue
+            misses = self.misses
+            tb = self(None, q[0], q[1], 0.0, q[2], vt)
+            if self.misses != misses:
+                continue
+            worst_a = max(worst_a, abs(tb.alpha - ex.alpha))
+            res = apex_map(self.params, q[0], q[1], tb.alpha, 0.0, tb.rest_length_change)
+            if res.ok:
+                worst_y = max(worst_y, abs(res.apex_height - q[2]))
+        return worst_a, worst_y
