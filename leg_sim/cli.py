@@ -24,8 +24,12 @@ COMMAND_MODULES = (
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one sentence, exit 2 (argparse's convention)
         self.print_usage(sys.stderr)
-        self.exit(2, f"{self.prog}: error: {message}.\n" if not message.endswith(".") else
-                  f"{self.prog}: error: {message}\n")
+        self.exit(
+            2,
+            f"{self.prog}: error: {message}.\n"
+            if not message.endswith(".")
+            else f"{self.prog}: error: {message}\n",
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -146,23 +146,35 @@ class PerturbationTrace:
 
     @property
     def growth_per_iteration(self) -> float:
-        """Geometric-mean growth factor of the deviation over the iterations that ran.
+        """Growth factor of the deviation per iteration, from direct iteration alone.
 
-        Estimated from the last half of the finite trace, where the slowest (dominant)
-        mode has taken over; comparable to the spectral radius of the Jacobian.
+        ``exp`` of the least-squares slope of ``log(deviation)`` over the linear regime:
+        iterations while the deviation stays below 100x its initial size (an unstable
+        orbit leaves it, and may then saturate on an invariant circle) and above 1e-8 of
+        it (below, the map's round-off dominates), skipping the
+        first third of that window, where a non-normal Jacobian's transient amplification
+        dominates. Comparable to the spectral radius of the Jacobian; a complex pair's
+        rotation only adds scatter to the fit.
         """
-        d = self.deviations[np.isfinite(self.deviations)]
-        d = d[d > 0]
-        if d.size < 3:
+        d = self.deviations
+        finite = np.isfinite(d) & (d > 0)
+        if not finite[0]:
             return float("nan")
-        half = d.size // 2
-        tail = d[half:]
-        return float((tail[-1] / tail[0]) ** (1.0 / (tail.size - 1)))
+        inside = finite & (d < 100.0 * d[0]) & (d > 1e-8 * d[0])
+        end = int(np.argmin(inside)) if not inside.all() else d.size
+        start = end // 3
+        if end - start < 3:
+            start = max(0, end - 3)
+        if end - start < 2:
+            return float("nan")
+        k = np.arange(start, end)
+        slope = np.polyfit(k, np.log(d[start:end]), 1)[0]
+        return float(np.exp(slope))
 
     @property
     def converges(self) -> bool:
-        """True when the trace ran to the end without failure and ended smaller than it began."""
-        return bool(self.failed_at < 0 and self.deviations[-1] < self.deviations[0])
+        """True when the iteration never failed and the deviation decays (growth < 1)."""
+        return bool(self.failed_at < 0 and self.growth_per_iteration < 1.0)
 
 
 def iterate_perturbation(

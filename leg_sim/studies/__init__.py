@@ -1,0 +1,1 @@
+"""Studies: orchestration of template computations into result files and figures."""
