@@ -1,0 +1,422 @@
+"""Phase I-III state machine and joint-level tracking for the jointed leg (seed section 4.2).
+
+Phases (names as logged):
+
+* ``I`` stance: the knee motor holds the knee straight (PD pushing into the straight
+  stop), the hip is free (zero torque) so the leg pivots on the foot; at maximum
+  compression (the springs' compression rate turns negative) the thrust actuator
+  applies ``F = E_in / c1_b`` until liftoff, ``c1_b`` the upper spring's compression
+  at the bottom: the work ``F c1_b`` is the energy the deadbeat asked for plus the
+  expected loss. ``F / k1`` is the rest-length shift of the series leg.
+* ``IIa`` flight after liftoff: the knee rotor folds the shank while the hip drives
+  the thigh to vertical (stair clearance).
+* ``IIb``: swing the thigh to the touchdown angle and extend the knee.
+* ``III``: straight leg held at the touchdown angle; free fall to contact.
+
+Transitions use sensed quantities only: foot touch force (touchdown/liftoff), spring
+compression and rate (bottom of stance), joint angles (II a -> II b -> III) and the
+sign of the body's vertical velocity (apex). At every apex the running deadbeat of the
+SLIP template fitted to this leg (:mod:`controllers.anchor_template`) picks the
+touchdown angle and the energy for the landing ground at the predicted foothold
+(the course height when the course is known; the last sensed foothold height when
+blind). On stairs the foothold is kept a margin away from nosings/risers by adjusting
+the speed/height targets of this hop. Per hop the controller records the template's
+predicted next apex and the measured one (:attr:`PhaseController.hops`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.anchor_template import (
+    ResidualFit,
+    damping_loss,
+    impact_loss,
+    slip_params_for,
+)
+from controllers.deadbeat_running import running_deadbeat
+from leg_sim.validation import check_positive, check_real
+
+PHASES = ("I", "IIa", "IIb", "III")
+
+
+@dataclass(frozen=True)
+class PhaseGains:
+    """Targets and joint-level gains.
+
+    ``target_apex`` (m above the landing ground) and ``target_speed`` (m/s) of every
+    apex; hip/knee PD gains (N m/rad, N m s/rad); ``knee_hold`` (N m) pushes the
+    straight knee into its stop in stance and phase III; ``fold_angle`` (rad) of the
+    knee in IIa; ``vertical_tol`` (rad) thigh angle ending IIa; ``straight_tol`` (rad)
+    knee angle ending IIb; ``touch_force`` (N) touchdown/liftoff threshold;
+    ``nosing_margin`` (m) clearance of the foothold from any stair edge;
+    ``leg_clearance`` (m) the straight leg must keep above a nosing it passes over at
+    touchdown; ``fit_gain`` weight of each hop in the residual fit (0 disables it);
+    ``refractory`` (s) after liftoff during which foot contact (the foot bouncing off
+    the ground) is not a touchdown.
+    """
+
+    target_apex: float = 1.1
+    target_speed: float = 1.0
+    hip_kp: float = 3000.0
+    hip_kd: float = 120.0
+    knee_kp: float = 1200.0
+    knee_kd: float = 40.0
+    knee_hold: float = 20.0
+    fold_angle: float = 1.4
+    vertical_tol: float = 0.08
+    straight_tol: float = 0.03
+    touch_force: float = 20.0
+    nosing_margin: float = 0.08
+    leg_clearance: float = 0.05
+    fit_gain: float = 0.5
+    refractory: float = 0.03
+
+    def __post_init__(self):
+        check_real("target_apex", self.target_apex, lo=0.3, hi=3.0)
+        check_real("target_speed", self.target_speed, lo=0.0, hi=6.0)
+        for f in ("hip_kp", "hip_kd", "knee_kp", "knee_kd"):
+            check_positive(f, getattr(self, f))
+        check_real("knee_hold", self.knee_hold, lo=0.0, hi=1e3)
+        check_real("fold_angle", self.fold_angle, lo=0.0, hi=3.0)
+        check_positive("vertical_tol", self.vertical_tol)
+        check_positive("straight_tol", self.straight_tol)
+        check_positive("touch_force", self.touch_force)
+        check_real("nosing_margin", self.nosing_margin, lo=0.0, hi=1.0)
+        check_real("leg_clearance", self.leg_clearance, lo=0.0, hi=1.0)
+        check_real("fit_gain", self.fit_gain, lo=0.0, hi=1.0)
+
+
+@dataclass
+class HopRecord:
+    """One apex-to-apex hop as the controller saw it (m, m/s, rad, J, s)."""
+
+    apex_time: float
+    apex_x: float
+    apex_height: float  #: above the current ground
+    speed: float
+    ground: float  #: current ground height (m, absolute)
+    landing_ground: float  #: assumed landing ground height (absolute)
+    target_apex: float
+    target_speed: float
+    alpha: float
+    energy_input: float
+    predicted_apex: float  #: template (raw) next apex above the landing ground
+    predicted_speed: float
+    fitted_apex: float  #: template + residual fit (what the fitted template predicts)
+    fitted_speed: float
+    feasible: bool
+    message: str
+    touchdown_angle: float = math.nan  #: measured leg angle at touchdown
+    foothold_x: float = math.nan
+    foothold_ground: float = math.nan
+    measured_apex: float = math.nan  #: next apex above the actual landing ground
+    measured_speed: float = math.nan
+    thrust: float = 0.0
+    phases: list[str] = field(default_factory=list)
+
+
+class PhaseController:
+    """The jointed leg's hopping controller (see the module doc).
+
+    ``leg``: the robot's ``LegParams`` (design data a robot knows about itself);
+    ``gains``: :class:`PhaseGains`; ``edges``: x positions (m) of stair nosings/risers
+    to keep footholds away from (None: found from the terrain map when one is given);
+    ``deadbeat``: a callable with :func:`running_deadbeat`'s signature (a
+    ``RunningDeadbeatTable`` is faster).
+    """
+
+    def __init__(self, leg, gains: PhaseGains | None = None, *, edges=None, deadbeat=None):
+        self.leg = leg
+        self.gains = gains or PhaseGains()
+        self.template = slip_params_for(leg)
+        self.deadbeat = deadbeat or running_deadbeat
+        self._edges_given = None if edges is None else np.sort(np.asarray(edges, dtype=float))
+        self.fit = ResidualFit(gain=self.gains.fit_gain)
+        self.phase = "III"
+        self.hops: list[HopRecord] = []
+        lp = leg
+        self._masses = (lp.m1 + 0.5 * lp.segment_mass, lp.m2 + 0.5 * lp.segment_mass, lp.m3)
+        mh, mk, mf = self._masses
+        # Hip minus CoM height with the straight leg vertical: the template's point mass
+        # is the hip, its flight is the CoM's, so apex heights are CoM + this offset.
+        self._hip_offset = (mk * lp.upper_length + mf * (lp.l0 - lp.foot_radius)) / (mh + mk + mf)
+        self.phase_log: list[tuple[float, str]] = []
+
+    # ----------------------------------------------------------------- helpers
+    def _leg_geometry(self, o) -> tuple[float, float]:
+        """Straight-leg length (m) and angle from the horizontal (rad), from the joints."""
+        length = self.leg.l0 - o.joint_pos[1] - o.joint_pos[3]
+        return length, math.pi / 2 - o.joint_pos[0]
+
+    def _foot_xz(self, o) -> tuple[float, float]:
+        """Sole position from the torso estimate and the joint angles (m)."""
+        lp = self.leg
+        hip, c1, knee, c2 = o.joint_pos
+        lu = lp.upper_length - c1
+        ll = lp.lower_length - c2
+        x = o.body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
+        z = o.body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
+        return x, z
+
+    def _com(self, o) -> tuple[float, float, float, float]:
+        """Centre of mass (x, z) and velocity (vx, vz) from the torso estimate and the joints.
+
+        The masses sit at the hip (m1 and the thigh), knee (m2 and the shank) and foot
+        centre (m3), as the leg's design places them (LegParams).
+        """
+        lp = self.leg
+        hip, c1, knee, c2 = o.joint_pos
+        dhip, dc1, dknee, dc2 = o.joint_vel
+        lu = lp.upper_length - c1
+        ll = lp.lower_length - lp.foot_radius - c2
+        s1, k1 = math.sin(hip), math.cos(hip)
+        s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
+        kx, kz = lu * s1, -lu * k1
+        kvx, kvz = -dc1 * s1 + lu * k1 * dhip, dc1 * k1 + lu * s1 * dhip
+        w = dhip - dknee
+        fx, fz = kx + ll * s2, kz - ll * k2
+        fvx, fvz = kvx - dc2 * s2 + ll * k2 * w, kvz + dc2 * k2 + ll * s2 * w
+        mh, mk, mf = self._masses
+        M = mh + mk + mf
+        bx, bz = o.body_pos
+        bvx, bvz = o.body_vel
+        return (
+            bx + (mk * kx + mf * fx) / M,
+            bz + (mk * kz + mf * fz) / M,
+            bvx + (mk * kvx + mf * fvx) / M,
+            bvz + (mk * kvz + mf * fvz) / M,
+        )
+
+    def _find_edges(self, terrain) -> np.ndarray:
+        xs = np.arange(-2.0, 200.0, 0.005)
+        h = np.asarray(terrain(xs), dtype=float)
+        jump = np.abs(np.diff(h)) > 0.02
+        return 0.5 * (xs[1:][jump] + xs[:-1][jump])
+
+    # ----------------------------------------------------------------- protocol
+    def reset(self, o) -> None:
+        self.phase = "III" if o.foot_force < self.gains.touch_force else "I"
+        self.phase_log = [(float(o.time), self.phase)]
+        self.hops = []
+        self.fit = ResidualFit(gain=self.gains.fit_gain)
+        self._terrain = o.terrain
+        if self._edges_given is not None:
+            self._edges = self._edges_given
+        elif o.terrain is not None:
+            self._edges = self._find_edges(o.terrain)
+        else:
+            self._edges = np.zeros(0)
+        fx, fz = self._foot_xz(o)
+        self._ground = float(o.terrain(o.body_pos[0])) if o.terrain is not None else 0.0
+        self._landing = self._ground
+        self._alpha = math.radians(75.0)
+        self._energy = 0.0
+        self._thrust = 0.0
+        self._bottom = False
+        self._rate_prev = 0.0
+        self._current: HopRecord | None = None
+        self._pending: HopRecord | None = None
+        self._td_speed = 0.0
+        self._liftoff_time = -math.inf
+        self.touchdown_errors: list[float] = []
+        com = self._com(o)
+        self._vz_prev = com[3]
+        if self.phase != "I" and com[3] <= 0.0:
+            self._on_apex(o, com)  # starting at (or after) an apex: plan this flight now
+
+    def act(self, o) -> dict[str, float]:
+        g = self.gains
+        hip, c1, knee, c2 = o.joint_pos
+        hip_d, c1_d, knee_d, c2_d = o.joint_vel
+        touching = o.foot_force > g.touch_force
+        com = self._com(o)
+        vz = com[3]
+
+        # ---- transitions -------------------------------------------------------
+        if self.phase != "I" and touching and o.time - self._liftoff_time > g.refractory:
+            self._on_touchdown(o)
+        elif self.phase == "I" and not touching and self._bottom:
+            self._enter("IIa", o.time)
+            self._thrust = 0.0
+            self._liftoff_time = float(o.time)
+        if self.phase != "I" and self._vz_prev > 0.0 >= vz:
+            self._on_apex(o, com)
+        self._vz_prev = vz
+        if self.phase == "IIa" and abs(hip) < g.vertical_tol and knee > 0.5 * g.fold_angle:
+            self._enter("IIb", o.time)
+        target_hip = math.pi / 2 - self._alpha
+        if self.phase == "IIb" and knee < g.straight_tol and abs(hip - target_hip) < g.straight_tol:
+            self._enter("III", o.time)
+
+        # ---- joint-level control ------------------------------------------------
+        if self.phase == "I":
+            tau_hip = 0.0
+            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d - g.knee_hold
+            rate = c1_d + c2_d
+            if not self._bottom and self._rate_prev > 0.0 >= rate and c1 + c2 > 0.005:
+                self._bottom = True
+                self._thrust = self._thrust_for(c1)
+            self._rate_prev = rate
+            thrust = self._thrust
+        elif self.phase == "IIa":
+            tau_hip = -g.hip_kp * hip - g.hip_kd * hip_d
+            tau_knee = g.knee_kp * (g.fold_angle - knee) - g.knee_kd * knee_d
+            thrust = 0.0
+        elif self.phase == "IIb":
+            tau_hip = g.hip_kp * (target_hip - hip) - g.hip_kd * hip_d
+            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d
+            thrust = 0.0
+        else:  # III
+            tau_hip = g.hip_kp * (target_hip - hip) - g.hip_kd * hip_d
+            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d - g.knee_hold
+            thrust = 0.0
+        lp = self.leg
+        return {
+            "hip": min(max(tau_hip, -lp.hip_torque_limit), lp.hip_torque_limit),
+            "knee": min(max(tau_knee, -lp.knee_torque_limit), lp.knee_torque_limit),
+            "thrust": thrust,
+        }
+
+    # ----------------------------------------------------------------- events
+    def _enter(self, phase: str, t: float) -> None:
+        self.phase = phase
+        self.phase_log.append((float(t), phase))
+        if self._current is not None:
+            self._current.phases.append(phase)
+
+    def _thrust_for(self, c1_bottom: float) -> float:
+        lim = self.leg.thrust_force_limit
+        e = self._energy
+        if c1_bottom < 1e-4:
+            return 0.0
+        return float(min(max(e / c1_bottom, -lim), lim))
+
+    def _on_touchdown(self, o) -> None:
+        self._enter("I", o.time)
+        length, alpha_meas = self._leg_geometry(o)
+        fx, fz = self._foot_xz(o)
+        ground = float(o.terrain(fx)) if o.terrain is not None else fz
+        v = math.hypot(o.body_vel[0], o.body_vel[1])
+        self._td_speed = v
+        self._bottom = False
+        self._rate_prev = 0.0
+        # Energy for this stance: template input plus the expected losses.
+        self._energy = (
+            self._template_energy
+            + impact_loss(self.leg, v)
+            + damping_loss(self.leg, self.template, v, alpha_meas)
+        )
+        rec = self._current
+        if rec is not None:
+            rec.touchdown_angle = alpha_meas
+            rec.foothold_x = fx
+            rec.foothold_ground = ground
+            self.touchdown_errors.append(alpha_meas - rec.alpha)
+        self._ground = ground
+        self._pending = rec
+
+    @property
+    def _template_energy(self) -> float:
+        return self._current.energy_input if self._current is not None else 0.0
+
+    def _on_apex(self, o, com) -> None:
+        x = float(o.body_pos[0])
+        z = com[1] + self._hip_offset
+        vx = max(0.0, com[2])
+        prev = self._pending
+        if prev is not None and prev.phases:
+            prev.measured_apex = z - self._ground
+            prev.measured_speed = vx
+            self.fit.update(
+                prev.measured_apex - prev.predicted_apex, prev.measured_speed - prev.predicted_speed
+            )
+            self._pending = None
+        y = z - self._ground
+        rec = self._plan(x, y, vx, o)
+        rec.phases.append(self.phase)  # the phase the apex fell in
+        self.hops.append(rec)
+        self._current = rec
+        self._alpha = rec.alpha
+        if self.phase == "III":
+            pass
+
+    # ----------------------------------------------------------------- planning
+    def _plan(self, x: float, y: float, v: float, o) -> HopRecord:
+        g = self.gains
+        base = self._ground
+        terrain = self._terrain
+        best = None
+        trials = [(0.0, 0.0)]
+        if terrain is not None and self._edges.size:
+            trials += [
+                (dv, dy)
+                for dy in (0.0, 0.04, 0.08)
+                for dv in (-0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, 0.0)
+                if (dv, dy) != (0.0, 0.0)
+            ]
+        for dv, dy in trials:
+            yt = g.target_apex + dy
+            vt = max(0.05, g.target_speed + dv)
+            h = 0.0
+            for _ in range(3):  # landing height at the predicted foothold (fixed point)
+                res = self._solve(y, v, h, yt, vt)
+                fx = x + res.foot_x if math.isfinite(res.foot_x) else x
+                h_new = (float(terrain(fx)) - base) if terrain is not None else 0.0
+                if abs(h_new - h) < 1e-6:
+                    break
+                h = h_new
+            safe = self._foothold_ok(fx, res.alpha, base + h) if terrain is not None else True
+            cand = (res, h, yt, vt, fx)
+            if best is None:
+                best = cand
+            if safe and res.feasible:
+                best = cand
+                break
+        res, h, yt, vt, fx = best
+        return HopRecord(
+            apex_time=float(o.time),
+            apex_x=x,
+            apex_height=y,
+            speed=v,
+            ground=base,
+            landing_ground=base + h,
+            target_apex=yt,
+            target_speed=vt,
+            alpha=float(res.alpha),
+            energy_input=float(res.energy_input),
+            predicted_apex=float(res.predicted_apex),
+            predicted_speed=float(res.predicted_speed),
+            fitted_apex=float(res.predicted_apex) + self.fit.height,
+            fitted_speed=float(res.predicted_speed) + self.fit.speed,
+            feasible=bool(res.feasible),
+            message=res.message,
+        )
+
+    def _solve(self, y, v, h, yt, vt):
+        # Ask the template for the target corrected by the fitted residual.
+        yt_c = yt - self.fit.height
+        vt_c = max(0.0, vt - self.fit.speed)
+        return self.deadbeat(self.template, y, v, h, yt_c, vt_c)
+
+    def _foothold_ok(self, fx: float, alpha: float, ground: float) -> bool:
+        g = self.gains
+        e = self._edges
+        if e.size == 0:
+            return True
+        if np.min(np.abs(e - fx)) < g.nosing_margin:
+            return False
+        # The straight leg must clear any edge between the hip and the foot at touchdown.
+        hip_x = fx - self.leg.l0 * math.cos(alpha)
+        between = e[(e > hip_x) & (e < fx)]
+        if between.size:
+            t = self._terrain
+            for ex in between:
+                top = max(float(t(ex - 0.01)), float(t(ex + 0.01)))
+                leg_z = ground + (fx - ex) * math.tan(alpha)
+                if leg_z < top + g.leg_clearance:
+                    return False
+        return True
