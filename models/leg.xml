@@ -1,0 +1,153 @@
+<!--
+  Planar compliant jointed leg: three masses, two series springs, a knee rotor.
+
+  Robot only (no ground, light or camera): scene.xml includes this file, and
+  leg_sim.physics.build_scene composes it with terrain courses.
+
+  Frames and signs (x forward, z up, the leg moves in the x-z plane):
+    root_x, root_z   slides of the torso (a planar boom: pitch held). root_z reads
+                     the hip height above z = 0 directly (ref = torso pos z).
+    hip              hinge about -y: a POSITIVE angle swings the foot FORWARD (+x);
+                     0 = thigh pointing straight down.
+    upper_spring     slide along the thigh: qpos = compression k1 (m), >= 0,
+                     hard stop at 0 (full extension = rest length).
+    knee             hinge about +y relative to the thigh: 0 = straight, POSITIVE
+                     folds the shank backward/up; limited to [0, 2.6] rad.
+    lower_spring     slide along the shank: qpos = compression of k2 (m), >= 0.
+  Leg length hip -> foot sole with springs at rest and knee straight:
+    0.5 m (hip -> knee) + 0.5 m (knee -> sole) = 1.0 m.
+  Masses: torso/hip m1 = 75 kg, knee with rotor m2 = 3 kg, foot m3 = 2 kg,
+  thigh and shank 0.05 kg each (nearly massless segments): 80.1 kg in all. The knee
+  mass makes the ground-force vs compression slope k / (1 - m2 / (4 m1)), 1 % above
+  the series value; a heavier knee would move the leg away from the template.
+  Springs k1 = k2 = 40000 N/m, so the series stiffness k1 k2 / (k1 + k2) = 20000 N/m,
+  the running template's k. Each has 60 N s/m of damping (about 10 % of critical
+  for the foot and knee modes, about 1 % for the body bouncing on the leg).
+
+  Actuators (all torque/force limited motors):
+    hip     +-300 N m (swings the ~3 kg m^2 leg through ~0.5 rad in ~0.15 s of flight)
+    knee    +-200 N m (folds the shank in flight; holds the straight knee against
+            its stop in stance, where an axial load needs little torque)
+    thrust  +-3000 N along upper_spring, gear -1: a POSITIVE control pushes the
+            knee away from the hip (extends the leg), which shifts the upper spring's
+            rest length by +ctrl / k1 (up to 7.5 cm): the energy input in stance.
+-->
+<mujoco model="leg">
+  <compiler angle="radian" autolimits="true"/>
+
+  <!--
+    Timestep and integrator. The fastest dynamics are the knee and foot masses on the
+    springs: the foot (2 kg) on k2 = 40 kN/m rings at sqrt(k2/m3) = 141 rad/s, the knee
+    (3 kg) between k1 and k2 in stance at sqrt((k1+k2)/m2) = 163 rad/s, and the fastest
+    flight mode of knee + foot is 199 rad/s (a 32 ms period). At dt = 0.5 ms that is
+    ~63 steps per period (omega dt = 0.1), so the explicit spring forces of the
+    semi-implicit integrator stay accurate, and the 4 ms contact and joint-stop time
+    constants (solref below) span 8 steps (MuJoCo needs >= 2). implicitfast treats the
+    joint damping and actuator velocity terms implicitly (unconditionally stable
+    damping) at the cost of one factorisation per step, cheap for 6 dofs.
+  -->
+  <option timestep="0.0005" integrator="implicitfast"/>
+
+  <default>
+    <default class="leg">
+      <joint damping="0" armature="0"/>
+      <geom contype="0" conaffinity="0"/>
+      <site group="4"/>
+      <default class="visual">
+        <geom group="2" type="capsule" density="0" material="leg_metal"/>
+        <default class="visual_body">
+          <geom type="box" material="leg_body"/>
+        </default>
+        <default class="visual_rotor">
+          <geom type="cylinder" material="leg_rotor"/>
+        </default>
+      </default>
+      <default class="collision">
+        <!-- Only the foot collides. Priority makes its stiff contact and friction win
+             over whatever ground it touches. -->
+        <geom group="3" type="sphere" contype="1" conaffinity="1" condim="3" priority="1"
+          friction="1.0 0.005 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"
+          material="leg_foot"/>
+      </default>
+      <default class="spring">
+        <!-- Series-elastic element: qpos is the compression, springref 0 = rest. The
+             range's lower end is the hard stop at full extension. -->
+        <joint type="slide" axis="0 0 1" range="0 0.3" stiffness="40000" springref="0"
+          damping="60" solreflimit="0.004 1"/>
+      </default>
+      <default class="hinge">
+        <joint type="hinge" solreflimit="0.004 1"/>
+      </default>
+    </default>
+  </default>
+
+  <asset>
+    <material name="leg_body" rgba="0.25 0.35 0.55 1"/>
+    <material name="leg_metal" rgba="0.7 0.7 0.72 1"/>
+    <material name="leg_rotor" rgba="0.85 0.45 0.15 1"/>
+    <material name="leg_foot" rgba="0.15 0.15 0.15 1"/>
+  </asset>
+
+  <worldbody>
+    <body name="torso" pos="0 0 1" childclass="leg">
+      <joint name="root_x" type="slide" axis="1 0 0"/>
+      <joint name="root_z" type="slide" axis="0 0 1" ref="1"/>
+      <inertial pos="0 0 0" mass="75" diaginertia="2 2 2"/>
+      <geom name="torso_visual" class="visual_body" size="0.15 0.12 0.12" pos="0 0 0.05"/>
+      <site name="hip" size="0.02"/>
+      <body name="thigh">
+        <joint name="hip" class="hinge" axis="0 -1 0" range="-1.57 1.57"/>
+        <inertial pos="0 0 -0.25" mass="0.05" diaginertia="0.001 0.001 0.00001"/>
+        <geom name="thigh_visual" class="visual" size="0.03" fromto="0 0 0 0 0 -0.32"/>
+        <body name="knee" pos="0 0 -0.5">
+          <joint name="upper_spring" class="spring"/>
+          <inertial pos="0 0 0" mass="3" diaginertia="0.01 0.01 0.01"/>
+          <geom name="upper_piston_visual" class="visual" size="0.018" fromto="0 0 0 0 0 0.3"/>
+          <geom name="rotor_visual" class="visual_rotor" size="0.06 0.04" zaxis="0 1 0"/>
+          <body name="shank">
+            <joint name="knee" class="hinge" axis="0 1 0" range="0 2.6" armature="0.1"/>
+            <inertial pos="0 0 -0.25" mass="0.05" diaginertia="0.001 0.001 0.00001"/>
+            <geom name="shank_visual" class="visual" size="0.025" fromto="0 0 0 0 0 -0.3"/>
+            <body name="foot" pos="0 0 -0.47">
+              <joint name="lower_spring" class="spring"/>
+              <inertial pos="0 0 0" mass="2" diaginertia="0.001 0.001 0.001"/>
+              <geom name="lower_piston_visual" class="visual" size="0.015"
+                fromto="0 0 0 0 0 0.28"/>
+              <geom name="foot" class="collision" size="0.03"/>
+              <site name="foot_touch_zone" type="sphere" size="0.045"/>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <motor name="hip" joint="hip" ctrlrange="-300 300"/>
+    <motor name="knee" joint="knee" ctrlrange="-200 200"/>
+    <motor name="thrust" joint="upper_spring" gear="-1" ctrlrange="-3000 3000"/>
+  </actuator>
+
+  <sensor>
+    <jointpos name="root_x_pos" joint="root_x"/>
+    <jointpos name="root_z_pos" joint="root_z"/>
+    <jointpos name="hip_pos" joint="hip"/>
+    <jointpos name="upper_spring_pos" joint="upper_spring"/>
+    <jointpos name="knee_pos" joint="knee"/>
+    <jointpos name="lower_spring_pos" joint="lower_spring"/>
+    <jointvel name="root_x_vel" joint="root_x"/>
+    <jointvel name="root_z_vel" joint="root_z"/>
+    <jointvel name="hip_vel" joint="hip"/>
+    <jointvel name="upper_spring_vel" joint="upper_spring"/>
+    <jointvel name="knee_vel" joint="knee"/>
+    <jointvel name="lower_spring_vel" joint="lower_spring"/>
+    <touch name="foot_touch" site="foot_touch_zone"/>
+    <framepos name="torso_pos" objtype="site" objname="hip"/>
+    <framelinvel name="torso_vel" objtype="site" objname="hip"/>
+  </sensor>
+
+  <keyframe>
+    <!-- At an apex 0.2 m above flat ground at z = 0, at rest. -->
+    <key name="apex" qpos="0 1.2 0 0 0 0"/>
+  </keyframe>
+</mujoco>
