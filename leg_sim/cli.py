@@ -18,6 +18,8 @@ from leg_sim.validation import InputError
 COMMAND_MODULES = (
     "leg_sim.commands.walking_grid",
     "leg_sim.commands.fixed_point",
+    "leg_sim.commands.slip_stability",
+    "leg_sim.commands.deadbeat_run",
 )
 
 
