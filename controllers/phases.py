@@ -110,6 +110,7 @@ class HopRecord:
     fitted_speed: float
     feasible: bool
     message: str
+    predicted_foothold_x: float = math.nan  #: where the plan puts the foot (m)
     touchdown_angle: float = math.nan  #: measured leg angle at touchdown
     foothold_x: float = math.nan
     foothold_ground: float = math.nan
@@ -191,6 +192,20 @@ class PhaseController:
             bvz + (mk * kvz + mf * fvz) / M,
         )
 
+    def _fold_clear(self, o) -> bool:
+        """May the knee fold? Folding swings the foot back: with a known course, wait until
+        the sole is above the terrain behind it (a riser behind the foot on the way down)."""
+        t = self._terrain
+        if t is None or self._edges.size == 0:
+            return True
+        fx, fz = self._foot_xz(o)
+        reach = self.leg.lower_length
+        behind = self._edges[(self._edges > fx - reach) & (self._edges < fx)]
+        if behind.size == 0:
+            return True
+        top = max(float(t(ex - 0.01)) for ex in behind)
+        return fz > top + self.gains.leg_clearance
+
     def _find_edges(self, terrain) -> np.ndarray:
         xs = np.arange(-2.0, 200.0, 0.005)
         h = np.asarray(terrain(xs), dtype=float)
@@ -219,6 +234,7 @@ class PhaseController:
         self._bottom = False
         self._rate_prev = 0.0
         self._current: HopRecord | None = None
+        self._stride: float | None = None
         self._pending: HopRecord | None = None
         self._td_speed = 0.0
         self._liftoff_time = -math.inf
@@ -246,7 +262,11 @@ class PhaseController:
         if self.phase != "I" and self._vz_prev > 0.0 >= vz:
             self._on_apex(o, com)
         self._vz_prev = vz
-        if self.phase == "IIa" and abs(hip) < g.vertical_tol and knee > 0.5 * g.fold_angle:
+        if (
+            self.phase == "IIa"
+            and abs(hip) < g.vertical_tol
+            and (knee > 0.5 * g.fold_angle or o.time - self._liftoff_time > 0.15)
+        ):
             self._enter("IIb", o.time)
         target_hip = math.pi / 2 - self._alpha
         if self.phase == "IIb" and knee < g.straight_tol and abs(hip - target_hip) < g.straight_tol:
@@ -264,7 +284,8 @@ class PhaseController:
             thrust = self._thrust
         elif self.phase == "IIa":
             tau_hip = -g.hip_kp * hip - g.hip_kd * hip_d
-            tau_knee = g.knee_kp * (g.fold_angle - knee) - g.knee_kd * knee_d
+            fold = g.fold_angle if self._fold_clear(o) else 0.0
+            tau_knee = g.knee_kp * (fold - knee) - g.knee_kd * knee_d
             thrust = 0.0
         elif self.phase == "IIb":
             tau_hip = g.hip_kp * (target_hip - hip) - g.hip_kd * hip_d
@@ -336,6 +357,8 @@ class PhaseController:
             )
             self._pending = None
         y = z - self._ground
+        if self.hops:
+            self._stride = min(2.0, max(0.2, x - self.hops[-1].apex_x))
         rec = self._plan(x, y, vx, o)
         rec.phases.append(self.phase)  # the phase the apex fell in
         self.hops.append(rec)
@@ -352,31 +375,46 @@ class PhaseController:
         best = None
         trials = [(0.0, 0.0)]
         if terrain is not None and self._edges.size:
-            trials += [
-                (dv, dy)
-                for dy in (0.0, 0.04, 0.08)
-                for dv in (-0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, 0.0)
-                if (dv, dy) != (0.0, 0.0)
-            ]
+            trials += [(-0.2, 0.0), (0.2, 0.0), (-0.4, 0.05), (0.4, 0.0)]
+        # Apex-to-apex distance of the last hop (or one stride at the target speed).
+        stride = self._stride if self._stride is not None else max(0.3, 0.5 * g.target_speed)
         for dv, dy in trials:
-            yt = g.target_apex + dy
             vt = max(0.05, g.target_speed + dv)
             h = 0.0
-            for _ in range(3):  # landing height at the predicted foothold (fixed point)
+            lift = 0.0
+            for _ in range(4):  # landing height at the predicted foothold (fixed point)
+                yt = g.target_apex + dy + lift
                 res = self._solve(y, v, h, yt, vt)
                 fx = x + res.foot_x if math.isfinite(res.foot_x) else x
-                h_new = (float(terrain(fx)) - base) if terrain is not None else 0.0
-                if abs(h_new - h) < 1e-6:
+                if terrain is None:
                     break
-                h = h_new
-            safe = self._foothold_ok(fx, res.alpha, base + h) if terrain is not None else True
+                h_new = float(terrain(fx)) - base
+                # Stairs ahead: the apex after this landing must also clear the next rise.
+                lift_new = max(0.0, float(terrain(fx + stride)) - base - h_new)
+                if abs(h_new - h) < 1e-6 and abs(lift_new - lift) < 1e-6:
+                    break
+                h, lift = h_new, lift_new
+            safe = (
+                self._foothold_ok(fx, res.alpha, base + h, (x, y + base, v))
+                if terrain is not None
+                else True
+            )
             cand = (res, h, yt, vt, fx)
-            if best is None:
-                best = cand
+            score = (not res.feasible, not safe)
+            if best is None or score < best[0]:
+                best = (score, cand)
             if safe and res.feasible:
-                best = cand
                 break
-        res, h, yt, vt, fx = best
+        res, h, yt, vt, fx = best[1]
+        alpha, message, feasible = float(res.alpha), res.message, bool(res.feasible)
+        if best[0][1] and math.isfinite(alpha):
+            # No target gives a safe foothold: move the touchdown angle itself (the next
+            # apex then misses its target by a little; the next hop corrects it).
+            a2, fx2 = self._safe_alpha(x, y, v, base, alpha)
+            if a2 is not None:
+                alpha, fx, feasible = a2, fx2, False
+                h = float(terrain(fx)) - base
+                message = f"foothold moved off a stair edge (alpha {math.degrees(a2):.1f} deg)"
         return HopRecord(
             apex_time=float(o.time),
             apex_x=x,
@@ -386,15 +424,36 @@ class PhaseController:
             landing_ground=base + h,
             target_apex=yt,
             target_speed=vt,
-            alpha=float(res.alpha),
+            alpha=alpha,
             energy_input=float(res.energy_input),
             predicted_apex=float(res.predicted_apex),
             predicted_speed=float(res.predicted_speed),
             fitted_apex=float(res.predicted_apex) + self.fit.height,
             fitted_speed=float(res.predicted_speed) + self.fit.speed,
-            feasible=bool(res.feasible),
-            message=res.message,
+            feasible=feasible,
+            message=message,
+            predicted_foothold_x=fx,
         )
+
+    def _safe_alpha(self, x, y, v, base, alpha0, span=0.175, step=0.0044):
+        """The touchdown angle nearest ``alpha0`` (within ``span`` rad, in ``step`` rad) whose
+        ballistic foothold is safe."""
+        l0, grav = self.leg.l0, self.leg.gravity
+        t = self._terrain
+        for k in range(1, int(span / step) + 1):
+            for a in (alpha0 - k * step, alpha0 + k * step):
+                if not 0.2 < a < 1.55:
+                    continue
+                fx = x
+                for _ in range(3):
+                    drop = y - (float(t(fx)) - base) - l0 * math.sin(a)
+                    if drop <= 0.0:
+                        break
+                    fx = x + v * math.sqrt(2.0 * drop / grav) + l0 * math.cos(a)
+                else:
+                    if self._foothold_ok(fx, a, float(t(fx)), (x, y + base, v)):
+                        return a, fx
+        return None, None
 
     def _solve(self, y, v, h, yt, vt):
         # Ask the template for the target corrected by the fitted residual.
@@ -402,13 +461,31 @@ class PhaseController:
         vt_c = max(0.0, vt - self.fit.speed)
         return self.deadbeat(self.template, y, v, h, yt_c, vt_c)
 
-    def _foothold_ok(self, fx: float, alpha: float, ground: float) -> bool:
+    def _foothold_ok(self, fx: float, alpha: float, ground: float, apex=None) -> bool:
+        """Foothold ``fx`` (m) on ``ground`` (m) with the leg at ``alpha`` is safe: away from
+        every stair edge, the straight leg above the nosings it spans, and (given the apex
+        ``(x, z, vx)``) the foot's phase-III path above every edge it crosses."""
         g = self.gains
         e = self._edges
         if e.size == 0:
             return True
         if np.min(np.abs(e - fx)) < g.nosing_margin:
             return False
+        t = self._terrain
+        lp = self.leg
+        if apex is not None:
+            x0, z0, v = apex
+            reach = lp.l0 * math.cos(alpha)
+            for ex in e[(e > fx - 0.6) & (e < fx)]:
+                if v <= 0.0:
+                    break
+                tt = (ex - reach - x0) / v
+                if tt < 0.0:
+                    continue
+                foot_z = z0 - 0.5 * lp.gravity * tt * tt - lp.l0 * math.sin(alpha)
+                top = max(float(t(ex - 0.01)), float(t(ex + 0.01)))
+                if foot_z < top + g.leg_clearance:
+                    return False
         # The straight leg must clear any edge between the hip and the foot at touchdown.
         hip_x = fx - self.leg.l0 * math.cos(alpha)
         between = e[(e > hip_x) & (e < fx)]
