@@ -415,6 +415,7 @@ def rollout(
     status, message = "timeout", f"max_time {cfg.max_time:g} s reached"
     steps = 0
     calls = 0
+    diverged_at: tuple[float, float] | None = None
     next_progress = 0.0
     t_end = float(d.time) + cfg.max_time
     wall0 = time.perf_counter()
@@ -437,6 +438,8 @@ def rollout(
             if calls % cfg.log_every == 0:
                 log_row(getattr(controller, "phase", ""))
             calls += 1
+            t_before = float(d.time)
+            x_before = float(d.qpos[plant.root_x_qpos])
             for _ in range(cfg.control_substeps):
                 if fault is not None:
                     fault(m, d)
@@ -446,6 +449,7 @@ def rollout(
             # --- events -------------------------------------------------------
             if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
                 status, message = "diverged", "the state became NaN or Inf"
+                diverged_at = (t_before, x_before)
                 break
             warn = [int(d.warning[w].number) for w in _WARN_DIVERGE]
             if warn != warn0:
@@ -455,6 +459,7 @@ def rollout(
                     if a != b
                 ]
                 status, message = "diverged", f"MuJoCo warned {', '.join(which)}"
+                diverged_at = (t_before, x_before)  # MuJoCo reset the state after the warning
                 break
             touch = sd[plant.touch_adr] > cfg.touch_threshold
             vz = float(sd[plant.vel_adr + 2])
@@ -492,15 +497,27 @@ def rollout(
             if progress is not None and d.time >= next_progress:
                 progress(float(d.time))
                 next_progress = float(d.time) + 0.1
-        log_row(getattr(controller, "phase", ""))
+        if diverged_at is None:
+            log_row(getattr(controller, "phase", ""))
+        else:
+            pending.append("diverged")
+            row[0] = diverged_at[0]
+            row[1:] = np.nan
+            if writer is not None:
+                writer.write(row, getattr(controller, "phase", ""), ";".join(pending))
     finally:
         wall = time.perf_counter() - wall0
         if writer is not None:
             writer.close()
+    end_t, end_x_ = (
+        diverged_at
+        if diverged_at is not None
+        else (float(d.time), float(d.qpos[plant.root_x_qpos]))
+    )
     res = RolloutResult(
         status=status,
-        end_time=float(d.time),
-        end_x=float(d.qpos[plant.root_x_qpos]),
+        end_time=end_t,
+        end_x=end_x_,
         start_x=start_x,
         message=message,
         events=events,

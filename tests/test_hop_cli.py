@@ -1,0 +1,48 @@
+"""The ``leg-sim hop`` and ``leg-sim demo`` subcommands."""
+
+from __future__ import annotations
+
+import json
+
+from leg_sim.cli import main
+
+
+def test_hop_json_reports_the_run(capsys, tmp_path):
+    log = tmp_path / "h.csv"
+    rc = main(["hop", "--max-time", "1.5", "--json", "--log", str(log)])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1  # not completed in 1.5 s
+    for key in (
+        "status",
+        "distance",
+        "hops",
+        "max_step_climbed",
+        "sim_time",
+        "real_time_factor",
+        "apex_error_rms",
+        "end_x",
+        "end_time",
+        "touchdown_angle_error_max_deg",
+        "template_anchor",
+    ):
+        assert key in out
+    assert out["status"] == "timeout"
+    assert log.exists()
+
+
+def test_bad_flags_exit_2_with_one_sentence(capsys):
+    assert main(["hop", "--speed", "-1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "speed" in err and err.count("\n") == 0
+    assert main(["hop", "--course", "/no/such/file.toml"]) == 2
+
+
+def test_demo_writes_summary_and_log(tmp_path, monkeypatch):
+    import leg_sim.commands.hop as hop_cmd
+
+    real = hop_cmd.hop
+    monkeypatch.setattr(hop_cmd, "hop", lambda *a, **k: real(*a, **{**k, "max_time": 1.0}))
+    assert main(["demo", "--out", str(tmp_path), "--no-video"]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["status"] == "timeout"
+    assert (tmp_path / "hop_log.csv").exists()
