@@ -1,0 +1,72 @@
+"""Headless hop rollouts over the brief's courses; writes results.json/results.csv (+ logs).
+
+Courses: flat at 1, 2, 3 m/s (30 hops); stairs 10 cm / 0.5 m, 10 up and 10 down; human
+stairs 17 / 28 cm, 8 up 8 down; rough 10 m (3 cm amplitude, 0.5 m wavelength) known and
+blind. Usage: ``python scripts/hop_courses.py --out out/hop_courses [--video]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+
+def cases():
+    from _courses import Rough, Stairs
+
+    from leg_sim.terrain import Course, Flat
+
+    for v in (1.0, 2.0, 3.0):
+        yield f"flat_{v:g}", Course([Flat(length=1.0 + 30 * 0.55 * v)], name="flat"), v, False
+    yield "stairs_10_50", Stairs(0.10, 0.5, 10, 10), 1.0, False
+    yield "stairs_human", Stairs(0.17, 0.28, 8, 8), 0.6, False
+    yield "rough_known", Rough(10.0, 0.03, 0.5), 1.0, False
+    yield "rough_blind", Rough(10.0, 0.03, 0.5), 1.0, True
+
+
+def main(argv=None) -> list[dict]:
+    from leg_sim.commands.common import to_jsonable
+    from leg_sim.commands.hop import hop, render_run
+    from leg_sim.fileio import write_csv, write_json
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out/hop_courses")
+    ap.add_argument("--video", action="store_true")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    rows = []
+    for name, course, v, blind in cases():
+        run = hop(
+            course, speed=v, blind=blind, log_path=out / f"{name}.csv", record_qpos=args.video
+        )
+        s = dict(run.summary, case=name)
+        if args.video:
+            render_run(run, out / f"{name}.mp4", fps=30.0, width=640, height=480, quiet=True)
+        rows.append(s)
+        ta = s["template_anchor"]
+        print(
+            f"{name}: {s['status']} {s['distance']:.1f} m {s['hops']} hops, apex rms "
+            f"{s['apex_error_rms']}, td err max {s['touchdown_angle_error_max_deg']} deg, "
+            f"fitted h/v max {ta['fitted_height']['max_abs']}/{ta['fitted_speed']['max_abs']}"
+        )
+    write_json(out / "results.json", to_jsonable(rows))
+    keys = [
+        "case",
+        "status",
+        "distance",
+        "hops",
+        "max_step_climbed",
+        "apex_error_rms",
+        "apex_error_max_steady",
+        "touchdown_angle_error_max_deg",
+        "real_time_factor",
+    ]
+    write_csv(out / "results.csv", keys, [[r[k] for k in keys] for r in rows])
+    return rows
+
+
+if __name__ == "__main__":
+    main()
