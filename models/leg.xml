@@ -41,8 +41,10 @@
     (3 kg) between k1 and k2 in stance at sqrt((k1+k2)/m2) = 163 rad/s, and the fastest
     flight mode of knee + foot is 199 rad/s (a 32 ms period). At dt = 0.5 ms that is
     ~63 steps per period (omega dt = 0.1), so the explicit spring forces of the
-    semi-implicit integrator stay accurate, and the 4 ms contact and joint-stop time
-    constants (solref below) span 8 steps (MuJoCo needs >= 2). implicitfast treats the
+    semi-implicit integrator stay accurate. The foot contact's 2 ms time constant spans
+    4 steps (MuJoCo needs >= 2): stiff enough that touchdown dissipates the foot's
+    kinetic energy as a plastic impact would (a 10 ms contact gives back a quarter of
+    it), and the joint stops' 4 ms spans 8. implicitfast treats the
     joint damping and actuator velocity terms implicitly (unconditionally stable
     damping) at the cost of one factorisation per step, cheap for 6 dofs.
   -->
@@ -66,7 +68,7 @@
         <!-- Only the foot collides. Priority makes its stiff contact and friction win
              over whatever ground it touches. -->
         <geom group="3" type="sphere" contype="1" conaffinity="1" condim="3" priority="1"
-          friction="1.0 0.005 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"
+          friction="1.0 0.005 0.0001" solref="0.002 1" solimp="0.95 0.99 0.001"
           material="leg_foot"/>
       </default>
       <default class="spring">

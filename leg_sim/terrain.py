@@ -1,0 +1,714 @@
+"""Terrain courses: a TOML spec -> MuJoCo geometry and the exact ground height ``h(x)``.
+
+A course is a list of segments placed end to end along +x, starting at x = 0 and height
+z = 0. The world is planar (the leg moves in x-z), so every segment varies in x only.
+
+Course file (TOML)::
+
+    name = "default"            # optional, text
+    description = "..."         # optional, text
+    run_up = 4.0                # optional, m of flat ground at z = 0 before x = 0 (default 4)
+    run_out = 4.0               # optional, m of flat ground after the end (default 4)
+
+    [[segment]]                 # segments are numbered from 0 in file order
+    kind = "flat"
+    length = 3.0                # m, > 0
+
+    [[segment]]
+    kind = "stairs"
+    rise = 0.10                 # m per step, in [-2, 2]; negative = down
+    tread = 0.5                 # m per step, in (0, 100]
+    count = 10                  # steps, integer in [1, 10000]
+
+    [[segment]]
+    kind = "rough"
+    length = 10.0               # m, > 0
+    amplitude = 0.03            # m, in (0, 1]: the largest deviation from the base level
+    wavelength = 0.5            # m, in (0, length]: the dominant bump wavelength
+    seed = 7                    # integer >= 0: numpy default_rng(seed), same seed = same bits
+
+    [[segment]]
+    kind = "slope"
+    length = 5.0                # m (horizontal), > 0
+    grade = 0.1                 # rise over run, in [-1, 1]
+
+Geometry (``Course.add_to``): every stair step is a box from the floor up to its tread
+(the first riser is at the segment's start, so step i's tread covers
+[x0 + i tread, x0 + (i+1) tread] at height h0 + (i+1) rise); flat ground above the floor
+is a box too; a slope is a 0.1 m thick tilted box on stepped support boxes; a rough
+segment is a heightfield (2 rows x one column every min(2 cm, wavelength/16)) whose
+profile is a sum of 12 random-phase sinusoids with wavelengths spread log-normally
+(20 %) about ``wavelength``, tapered to the base level over one wavelength at each end
+(so neighbours join without a step) and scaled so its peak deviation is ``amplitude``.
+The floor is an infinite plane at ``min(0, lowest course height)``; outside
+[-run_up, length + run_out] the ground is the floor.
+
+Limits (InputError naming the segment and field otherwise): course length <= 1000 m,
+<= 10000 steps in all, <= 1e6 heightfield samples, <= 20000 geoms, heights within
++-100 m. ``Course.height(x)`` is exact for the geometry built: a step function on stairs,
+linear on slopes (including the tilted box's end faces where they stick out), and on
+rough ground the same linear interpolation of the stored float32 samples that MuJoCo's
+heightfield uses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomllib
+
+from leg_sim.validation import InputError
+
+#: Folder of the built-in course files.
+COURSES_DIR = Path(__file__).resolve().parent / "courses"
+
+DEFAULT_RUN_UP = 4.0  # m
+DEFAULT_RUN_OUT = 4.0  # m
+MAX_COURSE_LENGTH = 1000.0  # m
+MAX_STEPS = 10_000
+MAX_HFIELD_SAMPLES = 1_000_000
+MAX_GEOMS = 20_000
+MAX_ABS_HEIGHT = 100.0  # m
+HALF_WIDTH = 1.0  # m, terrain half width in y (the leg moves at y = 0)
+SLOPE_THICKNESS = 0.1  # m, perpendicular thickness of a slope's tilted box
+HFIELD_MAX_DX = 0.02  # m
+HFIELD_ROWS = 2
+ROUGH_MODES = 12
+
+# --------------------------------------------------------------------------------------
+# Segments
+# --------------------------------------------------------------------------------------
+
+
+def _where(i: int, kind: str) -> str:
+    return f"segment {i} ({kind})"
+
+
+def _real(
+    i: int, kind: str, name: str, value: object, unit: str, *, lo=None, lo_open=False, hi=None
+) -> float:
+    where = _where(i, kind)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: {name} must be a number ({unit}), got {value!r}.")
+    x = float(value)
+    if not math.isfinite(x):
+        raise InputError(f"{where}: {name} must be finite, got {x!r}.")
+    u = f" {unit}" if unit else ""
+    if lo is not None and (x <= lo if lo_open else x < lo):
+        op = ">" if lo_open else ">="
+        raise InputError(f"{where}: {name} must be {op} {lo:g}{u}, got {x:g}.")
+    if hi is not None and x > hi:
+        raise InputError(f"{where}: {name} must be <= {hi:g}{u}, got {x:g}.")
+    return x
+
+
+def _int(i: int, kind: str, name: str, value: object, *, lo: int, hi: int) -> int:
+    where = _where(i, kind)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(f"{where}: {name} must be an integer, got {value!r}.")
+    if not lo <= value <= hi:
+        raise InputError(f"{where}: {name} must be an integer in [{lo}, {hi}], got {value}.")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class Flat:
+    """Level ground at the current height."""
+
+    length: float  #: m
+
+    kind = "flat"
+
+    def checked(self, i: int) -> Flat:
+        return Flat(
+            _real(
+                i, self.kind, "length", self.length, "m", lo=0.0, lo_open=True, hi=MAX_COURSE_LENGTH
+            )
+        )
+
+    @property
+    def run(self) -> float:
+        return self.length
+
+
+@dataclass(frozen=True)
+class Stairs:
+    """``count`` steps of ``rise`` (m, negative = down) and ``tread`` (m)."""
+
+    rise: float
+    tread: float
+    count: int
+
+    kind = "stairs"
+
+    def checked(self, i: int) -> Stairs:
+        k = self.kind
+        return Stairs(
+            rise=_real(i, k, "rise", self.rise, "m", lo=-2.0, hi=2.0),
+            tread=_real(i, k, "tread", self.tread, "m", lo=0.0, lo_open=True, hi=100.0),
+            count=_int(i, k, "count", self.count, lo=1, hi=MAX_STEPS),
+        )
+
+    @property
+    def run(self) -> float:
+        return self.tread * self.count
+
+
+@dataclass(frozen=True)
+class Rough:
+    """Smooth random ground about the current height (a heightfield)."""
+
+    length: float  #: m
+    amplitude: float  #: m, peak deviation from the base level
+    wavelength: float  #: m, dominant wavelength
+    seed: int  #: numpy default_rng seed
+
+    kind = "rough"
+
+    def checked(self, i: int) -> Rough:
+        k = self.kind
+        length = _real(i, k, "length", self.length, "m", lo=0.0, lo_open=True, hi=MAX_COURSE_LENGTH)
+        return Rough(
+            length=length,
+            amplitude=_real(i, k, "amplitude", self.amplitude, "m", lo=0.0, lo_open=True, hi=1.0),
+            wavelength=_real(
+                i, k, "wavelength", self.wavelength, "m", lo=0.0, lo_open=True, hi=length
+            ),
+            seed=_int(i, k, "seed", self.seed, lo=0, hi=2**63 - 1),
+        )
+
+    @property
+    def run(self) -> float:
+        return self.length
+
+    @property
+    def ncol(self) -> int:
+        """Heightfield columns (samples along x)."""
+        dx = min(HFIELD_MAX_DX, self.wavelength / 16.0)
+        return int(math.ceil(self.length / dx - 1e-9)) + 1
+
+
+@dataclass(frozen=True)
+class Slope:
+    """A straight incline of ``grade`` (rise over run) over ``length`` (m, horizontal)."""
+
+    length: float
+    grade: float
+
+    kind = "slope"
+
+    def checked(self, i: int) -> Slope:
+        k = self.kind
+        return Slope(
+            length=_real(
+                i, k, "length", self.length, "m", lo=0.0, lo_open=True, hi=MAX_COURSE_LENGTH
+            ),
+            grade=_real(i, k, "grade", self.grade, "", lo=-1.0, hi=1.0),
+        )
+
+    @property
+    def run(self) -> float:
+        return self.length
+
+
+Segment = Flat | Stairs | Rough | Slope
+KINDS: dict[str, type] = {c.kind: c for c in (Flat, Stairs, Rough, Slope)}
+
+
+def _parse_segment(i: int, spec: object) -> Segment:
+    if not isinstance(spec, Mapping):
+        raise InputError(f"segment {i} must be a table of fields, got {spec!r}.")
+    if "kind" not in spec:
+        raise InputError(f"segment {i}: kind is missing (one of {', '.join(KINDS)}).")
+    kind = spec["kind"]
+    if kind not in KINDS:
+        raise InputError(f"segment {i}: kind must be one of {', '.join(KINDS)}, got {kind!r}.")
+    cls = KINDS[kind]
+    names = [f.name for f in fields(cls)]
+    extra = sorted(set(spec) - set(names) - {"kind"})
+    if extra:
+        raise InputError(
+            f"{_where(i, kind)}: unknown field {extra[0]!r} (fields: {', '.join(names)})."
+        )
+    missing = [n for n in names if n not in spec]
+    if missing:
+        raise InputError(f"{_where(i, kind)}: {missing[0]} is missing.")
+    return cls(**{n: spec[n] for n in names}).checked(i)
+
+
+# --------------------------------------------------------------------------------------
+# Rough profile
+# --------------------------------------------------------------------------------------
+
+
+def rough_profile(seg: Rough) -> np.ndarray:
+    """Heights (m, relative to the base level) at the segment's ``ncol`` sample points.
+
+    Deterministic in ``seg.seed``; zero at both ends; peak absolute value = amplitude.
+    """
+    n = seg.ncol
+    x = np.linspace(0.0, seg.length, n)
+    rng = np.random.default_rng(seg.seed)
+    lam = seg.wavelength * np.exp(0.2 * rng.standard_normal(ROUGH_MODES))
+    phase = rng.uniform(0.0, 2.0 * np.pi, ROUGH_MODES)
+    weight = rng.rayleigh(1.0, ROUGH_MODES)
+    p = (weight * np.sin(2.0 * np.pi * x[:, None] / lam + phase)).sum(axis=1)
+    edge = np.minimum(x, seg.length - x) / seg.wavelength
+    p *= np.sin(0.5 * np.pi * np.clip(edge, 0.0, 1.0)) ** 2
+    p[0] = p[-1] = 0.0
+    peak = float(np.max(np.abs(p)))
+    if peak == 0.0:  # pragma: no cover - needs a degenerate draw
+        return p
+    return p * (seg.amplitude / peak)
+
+
+# --------------------------------------------------------------------------------------
+# Course
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Box:
+    name: str
+    center: tuple[float, float]  # (x, z)
+    half: tuple[float, float]  # (along its x, along its z)
+    angle: float = 0.0  # rad, rotation taking +x toward +z (uphill for angle > 0)
+
+
+@dataclass(frozen=True)
+class _Hfield:
+    name: str
+    x0: float
+    length: float
+    zmin: float
+    zrange: float
+    base: float  # depth below zmin
+    data: np.ndarray  # float32 in [0, 1], ncol samples (one row)
+
+
+class Course:
+    """A terrain course: segments end to end from x = 0, ground height and MJCF geometry.
+
+    Build with :meth:`from_toml`, :meth:`from_dict`, :func:`load_course` or directly from
+    segment objects (:class:`Flat`, :class:`Stairs`, :class:`Rough`, :class:`Slope`).
+    Invalid input raises InputError naming the segment index and field.
+    """
+
+    def __init__(
+        self,
+        segments: Sequence[Segment],
+        name: str = "course",
+        description: str = "",
+        run_up: float = DEFAULT_RUN_UP,
+        run_out: float = DEFAULT_RUN_OUT,
+    ) -> None:
+        if isinstance(segments, (str, bytes)) or not isinstance(segments, Sequence):
+            raise InputError(f"course segments must be a list, got {segments!r}.")
+        if len(segments) == 0:
+            raise InputError("a course needs at least one segment.")
+        checked = []
+        for i, s in enumerate(segments):
+            if not isinstance(s, (Flat, Stairs, Rough, Slope)):
+                raise InputError(f"segment {i} must be a Flat, Stairs, Rough or Slope, got {s!r}.")
+            checked.append(s.checked(i))
+        self.segments: tuple[Segment, ...] = tuple(checked)
+        if not isinstance(name, str) or not isinstance(description, str):
+            raise InputError("course name and description must be text.")
+        self.name = name
+        self.description = description
+        for field, v in (("run_up", run_up), ("run_out", run_out)):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not (math.isfinite(v) and 0.0 <= v <= 100.0)
+            ):
+                raise InputError(f"course {field} must be a number in [0, 100] m, got {v!r}.")
+        self.run_up = float(run_up)
+        self.run_out = float(run_out)
+        self._check_totals()
+        self._build()
+
+    # -- construction -------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, spec: Mapping[str, Any]) -> Course:
+        """A course from a mapping shaped like the TOML file (``segment``: list of tables)."""
+        if not isinstance(spec, Mapping):
+            raise InputError(f"a course spec must be a table, got {spec!r}.")
+        allowed = {"name", "description", "run_up", "run_out", "segment"}
+        extra = sorted(set(spec) - allowed)
+        if extra:
+            raise InputError(
+                f"course: unknown field {extra[0]!r} (fields: {', '.join(sorted(allowed))})."
+            )
+        if "segment" not in spec:
+            raise InputError("course: the segment list is missing (add [[segment]] tables).")
+        segs = spec["segment"]
+        if isinstance(segs, (str, bytes, Mapping)) or not isinstance(segs, Sequence):
+            raise InputError(f"course: segment must be a list of tables, got {segs!r}.")
+        return cls(
+            [_parse_segment(i, s) for i, s in enumerate(segs)],
+            name=spec.get("name", "course"),
+            description=spec.get("description", ""),
+            run_up=spec.get("run_up", DEFAULT_RUN_UP),
+            run_out=spec.get("run_out", DEFAULT_RUN_OUT),
+        )
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Course:
+        """A course from a TOML file (see the module docstring for its fields)."""
+        p = Path(path)
+        try:
+            text = p.read_bytes().decode("utf-8")
+        except FileNotFoundError:
+            raise InputError(f"course file {str(p)!r} does not exist.") from None
+        except IsADirectoryError:
+            raise InputError(f"course file {str(p)!r} is a directory, not a file.") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            why = getattr(exc, "strerror", None) or str(exc)
+            raise InputError(f"course file {str(p)!r} cannot be read: {why}.") from None
+        try:
+            spec = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"course file {str(p)!r} is not valid TOML: {exc}.") from None
+        spec.setdefault("name", p.stem)
+        try:
+            return cls.from_dict(spec)
+        except InputError as exc:
+            raise InputError(f"{p}: {exc}") from None
+
+    def reseeded(self, seed: int) -> Course:
+        """A copy whose rough segment ``i`` uses seed ``seed + i``."""
+        segs = [
+            replace(s, seed=int(seed) + i) if isinstance(s, Rough) else s
+            for i, s in enumerate(self.segments)
+        ]
+        return Course(segs, self.name, self.description, self.run_up, self.run_out)
+
+    def _check_totals(self) -> None:
+        length = steps = samples = 0
+        geoms = 3
+        h = hmin = hmax = 0.0
+        for i, s in enumerate(self.segments):
+            length += s.run
+            if length > MAX_COURSE_LENGTH:
+                raise InputError(
+                    f"{_where(i, s.kind)}: the course reaches {length:g} m here, more than "
+                    f"the {MAX_COURSE_LENGTH:g} m allowed."
+                )
+            if isinstance(s, Stairs):
+                steps += s.count
+                geoms += s.count
+                if steps > MAX_STEPS:
+                    raise InputError(
+                        f"{_where(i, s.kind)}: count brings the course to {steps} steps, more "
+                        f"than the {MAX_STEPS} allowed."
+                    )
+                lo, hi = sorted((h + s.rise, h + s.rise * s.count))
+                h += s.rise * s.count
+            elif isinstance(s, Rough):
+                samples += HFIELD_ROWS * s.ncol
+                geoms += 1
+                if samples > MAX_HFIELD_SAMPLES:
+                    raise InputError(
+                        f"{_where(i, s.kind)}: wavelength {s.wavelength:g} m over length "
+                        f"{s.length:g} m needs {samples} heightfield samples in all, more than "
+                        f"the {MAX_HFIELD_SAMPLES} allowed."
+                    )
+                lo, hi = h - s.amplitude, h + s.amplitude
+            elif isinstance(s, Slope):
+                geoms += 1 + _slope_supports(s)
+                lo, hi = sorted((h, h + s.grade * s.length))
+                h += s.grade * s.length
+            else:
+                geoms += 1
+                lo = hi = h
+            hmin, hmax = min(hmin, lo), max(hmax, hi)
+            if max(-hmin, hmax) > MAX_ABS_HEIGHT:
+                raise InputError(
+                    f"{_where(i, s.kind)}: the course reaches a height of "
+                    f"{hmax if hmax > -hmin else hmin:g} m here, beyond +-{MAX_ABS_HEIGHT:g} m."
+                )
+            if geoms > MAX_GEOMS:
+                raise InputError(
+                    f"{_where(i, s.kind)}: the course needs {geoms} geoms by here, more than "
+                    f"the {MAX_GEOMS} allowed."
+                )
+
+    def _build(self) -> None:
+        """Lay the segments out: surface pieces, boxes, heightfields and nosings."""
+        pieces: list[tuple[float, float, float, float]] = []  # (xa, xb, za, zb)
+        extra: list[tuple[float, float, float, float]] = []  # overhanging faces
+        nosings: list[tuple[float, float]] = []
+        self._rough_heights: dict[int, np.ndarray] = {}
+        x, h = 0.0, 0.0
+        if self.run_up > 0:
+            pieces.append((-self.run_up, 0.0, 0.0, 0.0))
+        for i, s in enumerate(self.segments):
+            if isinstance(s, Flat):
+                pieces.append((x, x + s.length, h, h))
+            elif isinstance(s, Stairs):
+                for j in range(s.count):
+                    xa = x + j * s.tread
+                    top = h + (j + 1) * s.rise
+                    nosings.append((xa, max(top, top - s.rise)))
+                    pieces.append((xa, xa + s.tread, top, top))
+                h += s.count * s.rise
+            elif isinstance(s, Rough):
+                rel = rough_profile(s)
+                self._rough_heights[i] = h + rel
+                xs = np.linspace(x, x + s.length, s.ncol)
+                zs = h + rel
+                pieces.extend(zip(xs[:-1], xs[1:], zs[:-1], zs[1:], strict=True))
+            else:  # Slope
+                h1 = h + s.grade * s.length
+                pieces.append((x, x + s.length, h, h1))
+                h = h1
+            x += s.run
+        self.length = x
+        self.end_height = h
+        if self.run_out > 0:
+            pieces.append((x, x + self.run_out, h, h))
+        z_all = [p[2] for p in pieces] + [p[3] for p in pieces]
+        self.floor = min(0.0, *z_all)
+
+        # Geometry, now that the floor is known. Rough heights are replaced by what the
+        # float32 heightfield will hold, so height() is exact for the built geometry.
+        boxes: list[_Box] = []
+        hfields: list[_Hfield] = []
+        floor = self.floor
+
+        def column(name: str, xa: float, xb: float, top: float) -> None:
+            if top - floor > 1e-9:
+                boxes.append(
+                    _Box(
+                        name,
+                        (0.5 * (xa + xb), 0.5 * (top + floor)),
+                        (0.5 * (xb - xa), 0.5 * (top - floor)),
+                    )
+                )
+
+        if self.run_up > 0:
+            column("course_run_up", -self.run_up, 0.0, 0.0)
+        x, h = 0.0, 0.0
+        rebuilt: list[tuple[float, float, float, float]] = list(
+            pieces[:1] if self.run_up > 0 else []
+        )
+        for i, s in enumerate(self.segments):
+            tag = f"course_{i}_{s.kind}"
+            if isinstance(s, Flat):
+                column(tag, x, x + s.length, h)
+                rebuilt.append((x, x + s.length, h, h))
+            elif isinstance(s, Stairs):
+                for j in range(s.count):
+                    xa = x + j * s.tread
+                    top = h + (j + 1) * s.rise
+                    column(f"{tag}_{j}", xa, xa + s.tread, top)
+                    rebuilt.append((xa, xa + s.tread, top, top))
+                h += s.count * s.rise
+            elif isinstance(s, Rough):
+                z = self._rough_heights[i]
+                zmin, zmax = float(z.min()), float(z.max())
+                zrange = zmax - zmin
+                data = ((z - zmin) / zrange).astype(np.float32)
+                hf = _Hfield(tag, x, s.length, zmin, zrange, max(zmin - floor, 1e-3), data)
+                hfields.append(hf)
+                zs = hf.zmin + hf.data.astype(np.float64) * hf.zrange  # MuJoCo's arithmetic
+                self._rough_heights[i] = zs
+                xs = _hfield_columns(hf)
+                rebuilt.extend(zip(xs[:-1], xs[1:], zs[:-1], zs[1:], strict=True))
+            else:  # Slope: thin tilted box on stepped supports
+                h1 = h + s.grade * s.length
+                th = math.atan(s.grade)
+                c, sn = math.cos(th), math.sin(th)
+                t = SLOPE_THICKNESS
+                mid = (x + 0.5 * s.length, 0.5 * (h + h1))
+                nrm = (-sn, c)
+                boxes.append(
+                    _Box(
+                        tag,
+                        (mid[0] - 0.5 * t * nrm[0], mid[1] - 0.5 * t * nrm[1]),
+                        (0.5 * s.length / c, 0.5 * t),
+                        th,
+                    )
+                )
+                rebuilt.append((x, x + s.length, h, h1))
+                # the box's end faces overhang by t sin|th| past the segment's ends
+                if th > 0:
+                    extra.append((x + s.length, x + s.length + t * sn, h1, h1 - t * c))
+                elif th < 0:
+                    extra.append((x + t * sn, x, h - t * c, h))
+                n_sup = _slope_supports(s)
+                dx = s.length / n_sup
+                for j in range(n_sup):
+                    xa = x + j * dx
+                    top = min(h + s.grade * j * dx, h + s.grade * (j + 1) * dx)
+                    column(f"{tag}_support_{j}", xa, xa + dx, top)
+                h = h1
+            x += s.run
+        if self.run_out > 0:
+            column("course_run_out", x, x + self.run_out, h)
+            rebuilt.append((x, x + self.run_out, h, h))
+
+        arr = np.array(rebuilt, dtype=float)
+        self._xa, self._xb, self._za, self._zb = arr.T.copy()
+        self._extra = np.array(extra, dtype=float).reshape(-1, 4)
+        self._boxes = tuple(boxes)
+        self._hfields = tuple(hfields)
+        self._nosings = np.array(nosings, dtype=float).reshape(-1, 2)
+
+    # -- queries ------------------------------------------------------------------------
+    def height(self, x: float | np.ndarray) -> float | np.ndarray:
+        """Ground height (m) at ``x`` (m): the top of the built geometry (vectorised).
+
+        At a riser exactly, the higher tread. Outside [-run_up, length + run_out]: the floor.
+        """
+        xq = np.asarray(x, dtype=float)
+        flat = xq.ravel()
+        n = len(self._xa)
+        k = np.clip(np.searchsorted(self._xa, flat, side="right") - 1, 0, n - 1)
+        z = self._eval(k, flat)
+        # the piece ending exactly here (riser top)
+        km = np.clip(k - 1, 0, n - 1)
+        at_start = (flat == self._xa[k]) & (k > 0)
+        if at_start.any():
+            z[at_start] = np.maximum(z[at_start], self._zb[km[at_start]])
+        for xa, xb, za, zb in self._extra:
+            lo, hi = min(xa, xb), max(xa, xb)
+            m = (flat >= lo) & (flat <= hi)
+            if m.any():
+                z[m] = np.maximum(z[m], za + (zb - za) * (flat[m] - xa) / (xb - xa))
+        z = np.maximum(z, self.floor)
+        if xq.ndim == 0:
+            return float(z[0])
+        return z.reshape(xq.shape)
+
+    def _eval(self, k: np.ndarray, x: np.ndarray) -> np.ndarray:
+        xa, xb, za, zb = self._xa[k], self._xb[k], self._za[k], self._zb[k]
+        inside = (x >= xa) & (x <= xb)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            z = za + (zb - za) * np.clip((x - xa) / (xb - xa), 0.0, 1.0)
+        return np.where(inside, z, self.floor)
+
+    @property
+    def end_x(self) -> float:
+        """x where the last segment ends (m); the run-out follows. Same as ``length``."""
+        return self.length
+
+    def nosings(self) -> np.ndarray:
+        """(x, z) of every stair edge (m), shape (n, 2), in x order: the riser's x and the
+        higher tread's height (the edge a foot can catch or step off)."""
+        return self._nosings.copy()
+
+    @property
+    def heightfields(self) -> dict[str, np.ndarray]:
+        """float32 samples in [0, 1] of each rough segment's heightfield, by asset name."""
+        return {hf.name: hf.data.copy() for hf in self._hfields}
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(s.kind for s in self.segments)
+        return f"Course({self.name!r}, {self.length:g} m: {kinds})"
+
+    # -- MJCF -----------------------------------------------------------------------------
+    def add_to(self, root) -> None:
+        """Add the course's geometry to an ``mjcf.RootElement``.
+
+        Moves a geom named ``floor`` (the scene's plane) to the course floor, or adds one.
+        Uses the scene's ``terrain`` material when there is one.
+        """
+        world = root.worldbody
+        mat = root.find("material", "terrain")
+        mat_kw = {"material": mat} if mat is not None else {"rgba": [0.55, 0.5, 0.42, 1]}
+        floor = root.find("geom", "floor")
+        if floor is None:
+            floor = world.add("geom", name="floor", type="plane", size=[0, 0, 0.05])
+        floor.pos = [0.0, 0.0, self.floor]
+        for b in self._boxes:
+            quat = [math.cos(0.5 * b.angle), 0.0, -math.sin(0.5 * b.angle), 0.0]
+            world.add(
+                "geom",
+                name=b.name,
+                type="box",
+                pos=[b.center[0], 0.0, b.center[1]],
+                quat=quat,
+                size=[b.half[0], HALF_WIDTH, b.half[1]],
+                **mat_kw,
+            )
+        for hf in self._hfields:
+            elevation = np.tile(hf.data, HFIELD_ROWS)
+            asset = root.asset.add(
+                "hfield",
+                name=hf.name,
+                nrow=HFIELD_ROWS,
+                ncol=len(hf.data),
+                size=[0.5 * hf.length, HALF_WIDTH, hf.zrange, hf.base],
+                elevation=[float(v) for v in elevation],
+            )
+            world.add(
+                "geom",
+                name=hf.name,
+                type="hfield",
+                hfield=asset,
+                pos=[hf.x0 + 0.5 * hf.length, 0.0, hf.zmin],
+                **mat_kw,
+            )
+
+    def write_hfields(self, physics) -> None:
+        """Write the heightfield samples into a compiled ``physics.model.hfield_data``.
+
+        The MJCF already carries them (``elevation``); this makes the compiled model
+        authoritative even if MuJoCo renormalised the text, and is what to call after
+        changing a heightfield in place.
+        """
+        m = physics.model
+        for hf in self._hfields:
+            hid = physics.model.name2id(hf.name, "hfield")
+            adr, nrow, ncol = m.hfield_adr[hid], m.hfield_nrow[hid], m.hfield_ncol[hid]
+            m.hfield_data[adr : adr + nrow * ncol] = np.tile(hf.data, nrow)
+
+
+def _hfield_columns(hf: _Hfield) -> np.ndarray:
+    """x of each heightfield column, as MuJoCo places them (geom centre +- size[0])."""
+    cx, rx = hf.x0 + 0.5 * hf.length, 0.5 * hf.length
+    n = len(hf.data)
+    return cx - rx + (2.0 * rx) * np.arange(n) / (n - 1)
+
+
+def _slope_supports(s: Slope) -> int:
+    """Support boxes under a slope so no gap opens below its tilted box."""
+    th = math.atan(abs(s.grade))
+    drop = s.length * abs(s.grade)
+    return max(1, int(math.ceil(drop * math.cos(th) / (0.9 * SLOPE_THICKNESS))))
+
+
+# --------------------------------------------------------------------------------------
+# Built-in courses
+# --------------------------------------------------------------------------------------
+
+
+def builtin_courses() -> list[str]:
+    """Names of the built-in courses (``leg_sim/courses/*.toml``)."""
+    return sorted(p.stem for p in COURSES_DIR.glob("*.toml"))
+
+
+def load_course(spec: Course | Mapping[str, Any] | str | Path) -> Course:
+    """A course from a Course, a dict, a built-in name (``"default"``...) or a TOML path."""
+    if isinstance(spec, Course):
+        return spec
+    if isinstance(spec, Mapping):
+        return Course.from_dict(spec)
+    if isinstance(spec, str) and spec in builtin_courses():
+        return Course.from_toml(COURSES_DIR / f"{spec}.toml")
+    if isinstance(spec, (str, Path)):
+        p = Path(spec)
+        if not p.exists() and isinstance(spec, str) and p.suffix == "" and "/" not in spec:
+            raise InputError(
+                f"course {spec!r} is neither a file nor a built-in course "
+                f"({', '.join(builtin_courses())})."
+            )
+        return Course.from_toml(p)
+    raise InputError(f"course must be a Course, a table, a name or a path, got {spec!r}.")
