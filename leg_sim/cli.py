@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "leg_sim.commands.fixed_point",
     "leg_sim.commands.slip_stability",
     "leg_sim.commands.deadbeat_run",
+    "leg_sim.commands.deadbeat_walk",
     "leg_sim.commands.hop",
     "leg_sim.commands.demo",
 )

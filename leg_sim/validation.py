@@ -37,9 +37,9 @@ def check_real(
     x = float(value)
     if not math.isfinite(x):
         raise InputError(f"{field} must be finite, got {_fmt(x)}.")
-    bad = (
-        lo is not None and (x <= lo if lo_open else x < lo)
-    ) or (hi is not None and (x >= hi if hi_open else x > hi))
+    bad = (lo is not None and (x <= lo if lo_open else x < lo)) or (
+        hi is not None and (x >= hi if hi_open else x > hi)
+    )
     if bad:
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"

@@ -18,8 +18,8 @@ def test_newton_finds_the_fixed_point_of_an_affine_map_and_its_eigenvalues():
     fp = find_fixed_point(affine, np.zeros(2))
     assert fp.converged
     np.testing.assert_allclose(fp.x, X_STAR, atol=1e-10)
-    np.testing.assert_allclose(np.sort_complex(fp.eigenvalues), np.sort_complex(np.linalg.eigvals(A)),
-                               atol=1e-7)  # fmt: skip
+    expected = np.sort_complex(np.linalg.eigvals(A))
+    np.testing.assert_allclose(np.sort_complex(fp.eigenvalues), expected, atol=1e-7)
     assert fp.stable
 
 

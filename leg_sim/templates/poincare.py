@@ -66,54 +66,61 @@ def jacobian_fd(f: MapFn, x: np.ndarray, step: float | np.ndarray = 1e-6) -> np.
     return jac
 
 
-def find_fixed_point(
-    f: MapFn,
+@dataclass(frozen=True)
+class RootResult:
+    """Result of :func:`newton_root`: ``x`` (best iterate), ``residual`` (max-norm of
+    ``F(x)``), ``iterations``, ``converged`` and the reason Newton stopped."""
+
+    x: np.ndarray
+    residual: float
+    iterations: int
+    converged: bool
+    message: str
+
+
+def newton_root(
+    F: MapFn,
     x0: np.ndarray,
     *,
     tol: float = 1e-11,
     max_iter: int = 30,
     fd_step: float | np.ndarray = 1e-6,
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
-) -> FixedPoint:
-    """Solve ``f(x) = x`` by damped Newton iteration from ``x0``.
+) -> RootResult:
+    """Solve ``F(x) = 0`` (square system) by damped Newton iteration from ``x0``.
 
-    The Newton matrix ``J - I`` uses the central-difference Jacobian. A step that makes
-    the map fail (NaN) or increases the residual is halved up to 20 times. ``bounds``
-    (lo, hi) clips iterates into the model's valid domain.
+    The Jacobian is by central differences. A step that makes ``F`` fail (NaN) or does
+    not reduce the residual is halved up to 20 times. ``bounds`` (lo, hi) clips iterates
+    into the model's valid domain.
     """
     x = np.array(x0, dtype=float)
-    n = x.size
 
     def clip(z):
         return z if bounds is None else np.clip(z, bounds[0], bounds[1])
 
     x = clip(x)
-    fx = np.asarray(f(x), dtype=float)
-    nan = np.full(n, np.nan)
-    nan_j = np.full((n, n), np.nan)
-    if not np.all(np.isfinite(fx)):
-        return FixedPoint(nan, np.inf, 0, False, nan_j, np.full(n, np.nan), "map fails at x0")
-    r = fx - x
+    r = np.asarray(F(x), dtype=float)
+    if not np.all(np.isfinite(r)):
+        return RootResult(x, np.inf, 0, False, "map fails at x0")
     res = float(np.max(np.abs(r)))
     it = 0
     message = "converged"
     while res > tol and it < max_iter:
         it += 1
-        jac = jacobian_fd(f, x, fd_step)
+        jac = jacobian_fd(F, x, fd_step)
         if not np.all(np.isfinite(jac)):
             message = "map fails next to the iterate (Jacobian undefined)"
             break
         try:
-            dx = np.linalg.solve(jac - np.eye(n), -r)
+            dx = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:
             message = "singular Newton matrix"
             break
         lam = 1.0
         for _ in range(20):
             xn = clip(x + lam * dx)
-            fn = np.asarray(f(xn), dtype=float)
-            if np.all(np.isfinite(fn)):
-                rn = fn - xn
+            rn = np.asarray(F(xn), dtype=float)
+            if np.all(np.isfinite(rn)):
                 resn = float(np.max(np.abs(rn)))
                 if resn < res or resn <= tol:
                     break
@@ -125,11 +132,34 @@ def find_fixed_point(
     converged = res <= tol
     if not converged and message == "converged":
         message = f"no convergence in {max_iter} iterations (residual {res:.3g})"
-    if converged:
-        jac = jacobian_fd(f, x, fd_step)
+    return RootResult(x, res, it, converged, message)
+
+
+def find_fixed_point(
+    f: MapFn,
+    x0: np.ndarray,
+    *,
+    tol: float = 1e-11,
+    max_iter: int = 30,
+    fd_step: float | np.ndarray = 1e-6,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> FixedPoint:
+    """Solve ``f(x) = x`` by damped Newton (:func:`newton_root` on ``f(x) - x``) from ``x0``;
+    at convergence, the Jacobian of ``f`` by central differences and its eigenvalues."""
+    root = newton_root(
+        lambda z: np.asarray(f(z), dtype=float) - z, x0,
+        tol=tol, max_iter=max_iter, fd_step=fd_step, bounds=bounds,
+    )  # fmt: skip
+    n = root.x.size
+    if root.converged:
+        jac = jacobian_fd(f, root.x, fd_step)
         eig = np.linalg.eigvals(jac) if np.all(np.isfinite(jac)) else np.full(n, np.nan)
-        return FixedPoint(x, res, it, True, jac, eig, "converged")
-    return FixedPoint(x, res, it, False, nan_j, np.full(n, np.nan), message)
+        return FixedPoint(root.x, root.residual, root.iterations, True, jac, eig, "converged")
+    x = root.x if np.isfinite(root.residual) else np.full(n, np.nan)
+    return FixedPoint(
+        x, root.residual, root.iterations, False, np.full((n, n), np.nan), np.full(n, np.nan),
+        root.message,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
