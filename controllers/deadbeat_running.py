@@ -23,6 +23,7 @@ Units: m, m/s, rad, J, s.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -496,3 +497,534 @@ class RunningDeadbeatTable:
             if res.ok:
                 worst_y = max(worst_y, abs(res.apex_height - q[2]))
         return worst_a, worst_y
+
+
+# --------------------------------------------------------------------------- hop sequences
+
+#: A deadbeat policy: ``(params, apex_height, speed, ground_height, target_apex, target_speed)``
+#: -> :class:`RunningDeadbeat` (``running_deadbeat`` or a ``RunningDeadbeatTable``).
+Policy = Callable[..., RunningDeadbeat]
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """Per-hop record of a SLIP run (arrays of equal length, one entry per completed hop).
+
+    Attributes:
+        apex_height: apex above the ground it stands over, after each hop (m).
+        speed: apex speed after each hop (m/s).
+        ground: absolute height of the ground under each new apex (m).
+        alpha: touchdown angle used (rad). rest_length_change: rest-length step used (m).
+        feasible: the controller's verdict per hop.
+        x_apex: absolute x of each new apex (m). foot_x: absolute foot contact x (m).
+        status: status of the hop that ended the run ("ok" when all hops completed).
+        hops: hops completed.
+    """
+
+    apex_height: np.ndarray
+    speed: np.ndarray
+    ground: np.ndarray
+    alpha: np.ndarray
+    rest_length_change: np.ndarray
+    feasible: np.ndarray
+    x_apex: np.ndarray
+    foot_x: np.ndarray
+    status: str
+    hops: int
+
+    @property
+    def ok(self) -> bool:
+        """True when no hop failed."""
+        return self.status == "ok"
+
+
+def _log(rows: list[tuple], status: str) -> RunLog:
+    cols = (
+        [np.array([r[j] for r in rows], dtype=float) for j in range(8)]
+        if rows
+        else [np.zeros(0) for _ in range(8)]
+    )
+    return RunLog(cols[0], cols[1], cols[2], cols[3], cols[4], cols[5].astype(bool), cols[6],
+                  cols[7], status, len(rows))  # fmt: skip
+
+
+def run_ground_steps(
+    params: SlipParams,
+    ground_steps: Sequence[float],
+    apex_height: float,
+    speed: float,
+    target_apex: float,
+    target_speed: float | None = None,
+    *,
+    policy: Policy = running_deadbeat,
+    noise: tuple[float, float] = (0.0, 0.0),
+    rng: np.random.Generator | None = None,
+) -> RunLog:
+    """Run the SLIP over a sequence of ground steps with a deadbeat policy (known terrain).
+
+    Hop ``i`` lands on ground ``ground_steps[i]`` higher than the one it took off from. The
+    policy sees the apex height and speed plus Gaussian noise of standard deviation
+    ``noise = (sigma_height m, sigma_speed m/s)`` drawn from ``rng``; the true state is advanced
+    on the accurate map. Stops at the first failed hop.
+    """
+    steps = [check_real(f"ground_steps[{i}]", s) for i, s in enumerate(ground_steps)]
+    s_y = check_real("noise[0]", noise[0], lo=0.0)
+    s_v = check_real("noise[1]", noise[1], lo=0.0)
+    if (s_y > 0 or s_v > 0) and rng is None:
+        raise InputError("rng must be given (a seeded numpy Generator) when noise is non-zero.")
+    y, v = check_real("apex_height", apex_height), check_real("speed", speed, lo=0.0)
+    ground, x = 0.0, 0.0
+    rows: list[tuple] = []
+    for h in steps:
+        ye, ve = y, v
+        if s_y > 0 or s_v > 0:
+            ye = y + s_y * rng.standard_normal()
+            ve = max(v + s_v * rng.standard_normal(), 0.0)
+        dec = policy(params, ye, ve, h, target_apex, target_speed)
+        alpha = min(max(dec.alpha, 1e-6), math.pi / 2 - 1e-6)
+        d = min(max(dec.rest_length_change, -0.99 * params.rest_length), params.rest_length)
+        r = apex_map(params, y, v, alpha, h, d)
+        if not r.ok:
+            return _log(rows, r.status)
+        ground += h
+        rows.append((r.apex_height, r.speed, ground, alpha, d, dec.feasible, x + r.next_apex_x,
+                     x + r.foot_x))  # fmt: skip
+        x += r.next_apex_x
+        y, v = r.apex_height, r.speed
+    return _log(rows, "ok")
+
+
+# --------------------------------------------------------------------------- stairs, footholds
+
+
+@dataclass(frozen=True)
+class Staircase:
+    """A minimal straight staircase (the terrain module has the full course description).
+
+    Ground is 0 for ``x < start_x``; step ``i`` (1..count) spans
+    ``[start_x + (i-1) tread, start_x + i tread)`` at height ``i * rise``; after the last step
+    the ground stays at ``count * rise``. ``rise < 0`` gives stairs down. Units: m.
+    """
+
+    rise: float
+    tread: float
+    count: int
+    start_x: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_real("rise", self.rise)
+        check_real("tread", self.tread, lo=0.0, lo_open=True)
+        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
+            raise InputError(f"count must be an integer >= 1, got {self.count!r}.")
+        check_real("start_x", self.start_x)
+
+    def height(self, x):
+        """Ground height at ``x`` (m, vectorised)."""
+        xa = np.asarray(x, dtype=float)
+        i = np.clip(np.floor((xa - self.start_x) / self.tread) + 1.0, 0.0, self.count)
+        out = i * self.rise
+        return float(out) if np.ndim(out) == 0 else out
+
+    @property
+    def nosings(self) -> np.ndarray:
+        """x of every step edge (m)."""
+        return self.start_x + self.tread * np.arange(self.count)
+
+
+def _flat_window(terrain, x: float, height: float, margin: float, n: int = 9) -> bool:
+    xs = np.linspace(x - margin, x + margin, n)
+    return bool(np.all(np.abs(np.asarray(terrain.height(xs), dtype=float) - height) < 1e-9))
+
+
+def _edge_distance(terrain, x: float, height: float, reach: float = 1.0, res: float = 1e-3):
+    """Distance (m) from ``x`` to the nearest point where the ground leaves ``height``."""
+    offs = np.arange(res, reach, res)
+    for side in (1.0, -1.0):
+        hs = np.asarray(terrain.height(x + side * offs), dtype=float)
+        bad = np.nonzero(np.abs(hs - height) >= 1e-9)[0]
+        dist = offs[bad[0]] if bad.size else reach
+        if side > 0:
+            d_fwd = dist
+        else:
+            d_back = dist
+    return float(min(d_fwd, d_back))
+
+
+def foot_path_clear(
+    params: SlipParams,
+    terrain,
+    x_apex: float,
+    y_apex: float,
+    speed: float,
+    alpha: float,
+    touchdown_time: float,
+    n: int = 40,
+) -> bool:
+    """True when the foot, held at ``alpha`` from the apex (absolute ``x_apex``, ``y_apex``, m)
+    until touchdown, stays above the terrain (``terrain.height(x)``) before touching down."""
+    t = np.linspace(0.0, touchdown_time, n)[:-1]
+    fx = x_apex + speed * t + params.rest_length * math.cos(alpha)
+    fy = y_apex - 0.5 * params.gravity * t * t - params.rest_length * math.sin(alpha)
+    return bool(np.all(fy > np.asarray(terrain.height(fx), dtype=float) - 1e-9))
+
+
+@dataclass(frozen=True)
+class FootholdPlan:
+    """The decision of :func:`choose_foothold` for one hop.
+
+    Attributes:
+        found: a decision meeting the margin exists. decision: the deadbeat decision.
+        target_apex, target_speed: the targets chosen for the next apex (m, m/s).
+        landing_height: absolute height of the tread landed on (m).
+        foot_x: absolute foot contact x (m). edge_distance: distance to the nearest step edge.
+    """
+
+    found: bool
+    decision: RunningDeadbeat | None
+    target_apex: float
+    target_speed: float
+    landing_height: float
+    foot_x: float
+    edge_distance: float
+
+
+def choose_foothold(
+    params: SlipParams,
+    terrain,
+    x_apex: float,
+    ground_here: float,
+    apex_height: float,
+    speed: float,
+    target_apex: float,
+    target_speed: float,
+    *,
+    margin: float = 0.05,
+    speed_band: float = 1.0,
+    n_speeds: int = 21,
+    apex_band: float = 0.0,
+    n_apexes: int = 1,
+    reach: float = 4.0,
+    lookahead: bool = True,
+) -> FootholdPlan:
+    """Pick next-apex targets so the foot lands on level ground at least ``margin`` from an edge.
+
+    Hodgins & Raibert-style step-length adjustment through the forward speed: candidate target
+    speeds within ``target_speed +- speed_band`` (and, optionally, target apexes within
+    ``+- apex_band``) are tried, nearest to the nominal first; for each, every ground height met
+    in ``[x_apex, x_apex + reach]`` is a candidate landing level, and the exact deadbeat gives the
+    touchdown angle and so the foot position. A candidate is accepted when the deadbeat is
+    feasible, the ground is at the assumed level over ``foot_x +- margin``, and the foot's path
+    from the apex clears the terrain. Among accepted candidates at the smallest target change,
+    the one with the smallest change of ground level wins (least energy to manage), then the
+    one farthest from an edge. With ``lookahead`` a candidate is taken only if the hop after
+    it also has an acceptable foothold (one-hop lookahead; the greedy choice can run into a
+    state from which the next stairs are out of reach); if none passes, the best greedy one
+    is returned.
+
+    Args:
+        terrain: any object with a vectorised ``height(x)`` (m).
+        x_apex: absolute apex x (m). ground_here: height of the ground under the apex (m).
+        apex_height: apex above ``ground_here`` (m). speed: apex speed (m/s).
+        target_apex, target_speed: nominal next-apex targets (m, m/s).
+    """
+    margin = check_real("margin", margin, lo=0.0)
+    xs = np.linspace(x_apex, x_apex + reach, int(reach / 0.005) + 1)
+    levels = np.unique(np.round(np.asarray(terrain.height(xs), dtype=float), 12))
+    dv = np.linspace(-speed_band, speed_band, n_speeds) if n_speeds > 1 else np.zeros(1)
+    dy = np.linspace(-apex_band, apex_band, n_apexes) if n_apexes > 1 else np.zeros(1)
+    cands = sorted(((abs(a) / max(speed_band, 1e-12) + abs(b) / max(apex_band, 1e-12), a, b)
+                    for a in dv for b in dy), key=lambda c: c[0])  # fmt: skip
+    fallback: FootholdPlan | None = None
+    i = 0
+    while i < len(cands):
+        j = i
+        while j < len(cands) and cands[j][0] <= cands[i][0] + 1e-12:
+            j += 1
+        plans: list[tuple[tuple[float, float], FootholdPlan]] = []
+        for _, a, b in cands[i:j]:
+            vt, yt = target_speed + a, target_apex + b
+            if vt < 0 or yt <= 0:
+                continue
+            for lvl in levels:
+                h = float(lvl - ground_here)
+                dec = running_deadbeat(params, apex_height, speed, h, yt, vt)
+                if not dec.feasible:
+                    continue
+                fx = x_apex + dec.foot_x
+                if not _flat_window(terrain, fx, float(lvl), margin):
+                    continue
+                if not foot_path_clear(params, terrain, x_apex, ground_here + apex_height, speed,
+                                       dec.alpha, dec.touchdown_time):  # fmt: skip
+                    continue
+                dist = _edge_distance(terrain, fx, float(lvl))
+                key = (round(abs(h), 9), -dist)
+                plans.append((key, FootholdPlan(True, dec, yt, vt, float(lvl), fx, dist)))
+        plans.sort(key=lambda kp: kp[0])
+        for _, plan in plans:
+            if not lookahead:
+                return plan
+            fallback = fallback or plan
+            dec = plan.decision
+            r = apex_map(params, apex_height, speed, dec.alpha, plan.landing_height - ground_here,
+                         dec.rest_length_change)  # fmt: skip
+            if not r.ok:
+                continue
+            nxt = choose_foothold(
+                params,
+                terrain,
+                x_apex + r.next_apex_x,
+                plan.landing_height,
+                r.apex_height,
+                r.speed,
+                target_apex,
+                target_speed,
+                margin=margin,
+                speed_band=speed_band,
+                n_speeds=n_speeds,
+                apex_band=apex_band,
+                n_apexes=n_apexes,
+                reach=reach,
+                lookahead=False,
+            )
+            if nxt.found:
+                return plan
+        i = j
+    if fallback is not None:
+        return fallback
+    return FootholdPlan(False, None, target_apex, target_speed, math.nan, math.nan, math.nan)
+
+
+def run_course(
+    params: SlipParams,
+    terrain,
+    x0: float,
+    apex_height: float,
+    speed: float,
+    target_apex: float,
+    target_speed: float,
+    *,
+    x_end: float,
+    max_hops: int = 200,
+    **foothold_kwargs,
+) -> tuple[RunLog, list[FootholdPlan]]:
+    """Run over known terrain from an apex at ``x0`` (ground there from ``terrain``) to
+    ``x_end``, choosing footholds with :func:`choose_foothold` every hop. Stops early (status
+    "no_foothold") when no candidate meets the margin."""
+    x, y, v = float(x0), float(apex_height), float(speed)
+    ground = float(terrain.height(x))
+    rows: list[tuple] = []
+    plans: list[FootholdPlan] = []
+    for _ in range(max_hops):
+        if x >= x_end:
+            break
+        plan = choose_foothold(params, terrain, x, ground, y, v, target_apex, target_speed,
+                               **foothold_kwargs)  # fmt: skip
+        if not plan.found:
+            return _log(rows, "no_foothold"), plans
+        dec = plan.decision
+        h = plan.landing_height - ground
+        r = apex_map(params, y, v, dec.alpha, h, dec.rest_length_change)
+        if not r.ok:
+            return _log(rows, r.status), plans
+        plans.append(plan)
+        ground = plan.landing_height
+        rows.append((r.apex_height, r.speed, ground, dec.alpha, dec.rest_length_change, True,
+                     x + r.next_apex_x, x + r.foot_x))  # fmt: skip
+        x += r.next_apex_x
+        y, v = r.apex_height, r.speed
+    return _log(rows, "ok"), plans
+
+
+# --------------------------------------------------------------------------- blind running
+
+
+@dataclass(frozen=True)
+class AngleSchedule:
+    """Touchdown angle as a function of time since apex (piecewise linear, held at the ends).
+
+    Attributes:
+        t: node times after the apex (s, increasing). alpha: angles at the nodes (rad).
+    """
+
+    t: np.ndarray
+    alpha: np.ndarray
+
+    def __call__(self, t):
+        """Angle (rad) at time ``t`` (s) after apex."""
+        return np.interp(t, self.t, self.alpha)
+
+
+def retraction_schedule(
+    alpha_nominal: float, t_nominal: float, rate: float, horizon: float = 2.0
+) -> AngleSchedule:
+    """Swing-leg retraction: ``alpha(t) = alpha_nominal + rate (t - t_nominal)`` (rate in rad/s,
+    positive = the leg rotates backwards, steepening), clipped to (1 deg, 89 deg)."""
+    lo, hi = math.radians(1.0), math.radians(89.0)
+    knots = [0.0, horizon]
+    if rate != 0.0:  # knots where the clip engages keep the ramp exactly linear
+        knots += [t_nominal + (lim - alpha_nominal) / rate for lim in (lo, hi)]
+    t = np.unique(np.clip(np.array(knots), 0.0, horizon))
+    a = np.clip(alpha_nominal + rate * (t - t_nominal), lo, hi)
+    return AngleSchedule(t, a)
+
+
+def time_based_schedule(
+    params: SlipParams,
+    apex_height: float,
+    speed: float,
+    target_apex: float,
+    target_speed: float | None = None,
+    *,
+    ground_range: tuple[float, float] = (-0.6, 0.45),
+    nodes: int = 43,
+    best_effort: bool = True,
+) -> AngleSchedule:
+    """Time-based deadbeat touchdown angle (after Wu & Geyer 2013) for unknown ground.
+
+    For each hypothetical landing height ``h`` in ``ground_range`` (m, relative to the takeoff
+    ground) the exact deadbeat angle ``alpha_h`` and its touchdown time ``t_h`` are computed from
+    the apex state; sweeping the leg through ``alpha(t_h) = alpha_h`` makes the leg touch down
+    with the deadbeat angle of whatever ground it meets, without knowing the height. With
+    ``target_speed`` the angles assume that the stance adds the energy for the actual ground
+    (known at touchdown from the leg's geometry); see :func:`blind_hop`. Heights where the
+    target is out of reach use the closest-reaching angle when ``best_effort`` (they still
+    give a valid step, which is what survival needs); heights with no valid step, or whose
+    touchdown time is not monotone in ``h``, are left out.
+    """
+    hs = np.linspace(ground_range[1], ground_range[0], nodes)  # high ground first = early
+    ts, als = [], []
+    for h in hs:
+        dec = running_deadbeat(params, apex_height, speed, float(h), target_apex, target_speed)
+        usable = dec.feasible or (best_effort and math.isfinite(dec.predicted_apex))
+        if not usable or not math.isfinite(dec.touchdown_time):
+            continue
+        if ts and dec.touchdown_time <= ts[-1]:
+            continue
+        ts.append(dec.touchdown_time)
+        als.append(dec.alpha)
+    if not ts:
+        raise InputError("no feasible deadbeat for any ground height in ground_range.")
+    if len(ts) == 1:
+        ts.append(ts[0] + 1.0)
+        als.append(als[0])
+    return AngleSchedule(np.array(ts), np.array(als))
+
+
+def touchdown_under_schedule(
+    params: SlipParams, apex_height: float, schedule: AngleSchedule, ground_height: float
+) -> tuple[float, float]:
+    """First time (s after apex) and angle (rad) at which the foot, moved by ``schedule``,
+    meets ground ``ground_height`` (m, relative to the takeoff ground). NaN when the foot is
+    already below that ground at the apex (a stumble) or never reaches it."""
+    g, L0 = params.gravity, params.rest_length
+    y0, h = apex_height, ground_height
+
+    def c(t):
+        return y0 - 0.5 * g * t * t - L0 * np.sin(schedule(t)) - h
+
+    if c(0.0) < 0.0:
+        return math.nan, math.nan
+    t_max = math.sqrt(2.0 * max(y0 - h, 0.0) / g) + 1e-9
+    ts = np.linspace(0.0, t_max, 801)
+    cs = c(ts)
+    idx = np.nonzero(cs <= 0.0)[0]
+    if idx.size == 0:
+        return math.nan, math.nan
+    k = int(idx[0])
+    if k == 0:
+        return 0.0, float(schedule(0.0))
+    t_star = brentq(c, ts[k - 1], ts[k], xtol=1e-14, rtol=1e-15)
+    return float(t_star), float(schedule(t_star))
+
+
+@dataclass(frozen=True)
+class BlindHop:
+    """One hop of blind running: the touchdown the schedule produced and the step result."""
+
+    alpha: float
+    touchdown_time: float
+    result: object  # ApexResult
+
+
+def blind_hop(
+    params: SlipParams,
+    apex_height: float,
+    speed: float,
+    ground_height: float,
+    schedule: AngleSchedule,
+    *,
+    energy_target: tuple[float, float] | None = None,
+    max_rest_length_change: float | None = None,
+) -> BlindHop:
+    """Advance one hop over ground ``ground_height`` (unknown to the flight controller).
+
+    The touchdown angle is wherever ``schedule`` has the leg when the foot meets the ground.
+    With ``energy_target = (apex, speed)`` the stance adds the energy that gives this target on
+    the ground actually met (its height is known once the foot is down), with the rest-length
+    step limited to ``+- max_rest_length_change`` (m) if given.
+    """
+    from leg_sim.templates.slip import ApexResult, apex_map_energy
+
+    t_td, a = touchdown_under_schedule(params, apex_height, schedule, ground_height)
+    if not math.isfinite(t_td):
+        nan = math.nan
+        return BlindHop(nan, nan, ApexResult(nan, nan, "no_touchdown", 0.0, 0.0, 0.0, nan, nan))
+    a = min(max(a, 1e-6), math.pi / 2 - 1e-6)
+    if energy_target is None:
+        return BlindHop(a, t_td, apex_map(params, apex_height, speed, a, ground_height))
+    e = required_energy_input(params, apex_height, speed, ground_height, *energy_target)
+    r = apex_map_energy(params, apex_height, speed, a, ground_height, e)
+    if max_rest_length_change is not None and abs(r.rest_length_change) > max_rest_length_change:
+        d = math.copysign(max_rest_length_change, r.rest_length_change)
+        r = apex_map(params, apex_height, speed, a, ground_height, d)
+    return BlindHop(a, t_td, r)
+
+
+def blind_run(
+    params: SlipParams,
+    ground_steps: Sequence[float],
+    apex_height: float,
+    speed: float,
+    schedule_for,
+    *,
+    energy_target: tuple[float, float] | None = None,
+    max_rest_length_change: float | None = None,
+    min_leg_length: float = 0.0,
+) -> RunLog:
+    """Blind running over ground steps: ``schedule_for(apex_height, speed) -> AngleSchedule``
+    is asked at every apex (it may ignore the state); the ground heights are never shown to it.
+    A hop whose leg compresses below ``min_leg_length`` (m) ends the run with status
+    "overcompressed" (a real leg bottoms out long before the template's mass hits the ground).
+    """
+    y, v = float(apex_height), float(speed)
+    ground, x = 0.0, 0.0
+    rows: list[tuple] = []
+    for h in ground_steps:
+        hop = blind_hop(params, y, v, float(h), schedule_for(y, v), energy_target=energy_target,
+                        max_rest_length_change=max_rest_length_change)  # fmt: skip
+        r = hop.result
+        if not r.ok:
+            return _log(rows, r.status)
+        if r.bottom_length < min_leg_length:
+            return _log(rows, "overcompressed")
+        ground += h
+        rows.append((r.apex_height, r.speed, ground, hop.alpha, r.rest_length_change, True,
+                     x + r.next_apex_x, x + r.foot_x))  # fmt: skip
+        x += r.next_apex_x
+        y, v = r.apex_height, r.speed
+    return _log(rows, "ok")
+
+
+def largest_survived_step(
+    survives: Callable[[float], bool], direction: float, step: float = 0.01, limit: float = 1.5
+) -> float:
+    """Largest ``|h|`` (m) in the given direction (+1 up, -1 down) such that every step from
+    ``step`` up to it (in increments of ``step``) is survived; 0 if the first one fails."""
+    best = 0.0
+    n = int(round(limit / step))
+    for i in range(1, n + 1):
+        h = direction * i * step
+        if not survives(h):
+            break
+        best = abs(h)
+    return best
