@@ -76,6 +76,7 @@ MAX_GEOMS = 20_000
 MAX_ABS_HEIGHT = 100.0  # m
 HALF_WIDTH = 1.0  # m, terrain half width in y (the leg moves at y = 0)
 SLOPE_THICKNESS = 0.1  # m, perpendicular thickness of a slope's tilted box
+SUPPORT_GAP = 0.005  # m, support boxes' tops below the slope surface
 HFIELD_MAX_DX = 0.02  # m
 HFIELD_ROWS = 2
 ROUGH_MODES = 12
@@ -546,7 +547,8 @@ class Course:
                 dx = s.length / n_sup
                 for j in range(n_sup):
                     xa = x + j * dx
-                    top = min(h + s.grade * j * dx, h + s.grade * (j + 1) * dx)
+                    # a little below the surface: coincident faces would flicker
+                    top = min(h + s.grade * j * dx, h + s.grade * (j + 1) * dx) - SUPPORT_GAP
                     column(f"{tag}_support_{j}", xa, xa + dx, top)
                 h = h1
             x += s.run
