@@ -27,6 +27,39 @@ def _best_of(fn, repeats):
     return best, out
 
 
+def bench_deadbeat(n_states: int = 40, seed: int = 0) -> dict:
+    """Two-step walking deadbeat: miss |psi_n+2 - psi*| re-simulated, and time per plan."""
+    from controllers.deadbeat_walking import walking_deadbeat, walking_target
+    from leg_sim.templates.walker import stride_map
+
+    params = WalkerParams()
+    energy, alpha0 = 807.0, 1.2985
+    target = walking_target(params, energy, alpha0, 0.968).x
+    rng = np.random.default_rng(seed)
+    misses, times, infeasible = [], [], 0
+    for _ in range(n_states):
+        psi = target + rng.uniform([-0.004, -0.05], [0.004, 0.05])
+        t0 = time.perf_counter()
+        plan = walking_deadbeat(params, energy, psi, target, alpha0)
+        times.append(time.perf_counter() - t0)
+        if not plan.feasible:
+            infeasible += 1
+            continue
+        mid = stride_map(params, energy, plan.alphas[0], psi)
+        end = stride_map(params, energy, plan.alphas[1], mid)
+        misses.append(float(np.max(np.abs(end - target))))
+    out = {
+        "states": n_states,
+        "feasible": n_states - infeasible,
+        "max_miss": max(misses) if misses else float("nan"),
+        "median_plan_ms": 1e3 * float(np.median(times)),
+    }
+    print(f"two-step walking deadbeat, {n_states} states within (4 mm, 0.05 rad) of psi*:")
+    print(f"  feasible {out['feasible']}, max |psi_n+2 - psi*| = {out['max_miss']:.1e} "
+          f"(target 1e-6), median plan {out['median_plan_ms']:.1f} ms")  # fmt: skip
+    return out
+
+
 def main(repeats: int = 3) -> dict:
     params = WalkerParams()
     g = seed_grid(params)
@@ -55,6 +88,7 @@ def main(repeats: int = 3) -> dict:
     print(f"  NumPy with compaction             {t_tuned:7.3f} s   completed {counts[2]}")
     print(f"  speed-up vs baseline {t_base / t_fast:5.1f}x (target >= 10x); vs compacted "
           f"{t_tuned / t_fast:4.1f}x; identical results: {identical}")  # fmt: skip
+    result["walking_deadbeat"] = bench_deadbeat()
     return result
 
 
