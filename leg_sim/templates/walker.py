@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from leg_sim.templates import walker_batch
 from leg_sim.templates import walker_core as core
 from leg_sim.validation import InputError, check_int, check_positive, check_real
 
@@ -241,7 +242,7 @@ def simulate_batch(
         raise InputError(f"y0 must lie in (0, {params.rest_length:g}) m for every configuration.")
     strides = check_int("strides", strides, lo=1, hi=10_000)
     dt = check_real("dt", dt, lo=1e-7, hi=0.01)
-    s, st, vlo = core.run_walker_batch(
+    s, st, vlo = walker_batch.run_walker_batch(
         np.ascontiguousarray(y0.ravel()), np.ascontiguousarray(beta0.ravel()),
         np.ascontiguousarray(energy.ravel()), np.ascontiguousarray(alpha.ravel()),
         params.mass, params.stiffness, params.rest_length, params.gravity,

@@ -1,0 +1,208 @@
+"""Batched walker kernels: many configurations of the seed's procedure at once.
+
+:func:`run_walker_batch` spreads configurations over numba threads. With fixed steps
+(the grid study) it advances chunks of configurations in lock step
+(:func:`_fixed_lockstep`); with located events it runs :func:`walker_core.run_walker`
+once per configuration. Each configuration is integrated by exactly one thread, so the
+results never depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from leg_sim.templates.walker_core import (
+    BACKWARDS,
+    FELL,
+    FLIGHT,
+    FRONT_LIFT,
+    OK,
+    STALLED,
+    VLO_SKIPPED,
+    _rk4,
+    run_walker,
+)
+
+
+@njit(cache=True, parallel=True)
+def run_walker_batch(
+    y0,
+    beta0,
+    energy,
+    alpha,
+    mass,
+    stiffness,
+    l0,
+    g,
+    dt,
+    max_strides,
+    max_time,
+    locate,
+    td_before_vlo,
+    literal_fail,
+):
+    """:func:`run_walker` over arrays of (y0, beta0, energy, alpha), in parallel threads.
+
+    Returns (strides completed (n,), status (n,), vlo (n, max_strides + 1, 5)). Each
+    configuration is independent, so results do not depend on the thread count.
+    """
+    n = y0.shape[0]
+    strides = np.zeros(n, dtype=np.int64)
+    status = np.zeros(n, dtype=np.int64)
+    vlo = np.full((n, max_strides + 1, 5), np.nan)
+    if not locate:
+        # Chunks of configurations stepped in lock step, chunks spread over the threads.
+        n_chunks = min(n, 64)
+        bounds = np.linspace(0, n, n_chunks + 1).astype(np.int64)
+        for c in prange(n_chunks):
+            rows = np.arange(bounds[c], bounds[c + 1])
+            _fixed_lockstep(
+                rows, y0, beta0, energy, alpha, mass, stiffness, l0, g, dt, max_strides,
+                max_time, td_before_vlo, literal_fail, strides, status, vlo,
+            )  # fmt: skip
+        return strides, status, vlo
+    for i in prange(n):
+        traj = np.empty((0, 5))
+        s, st, _ = run_walker(
+            y0[i],
+            beta0[i],
+            energy[i],
+            alpha[i],
+            mass,
+            stiffness,
+            l0,
+            g,
+            dt,
+            max_strides,
+            max_time,
+            locate,
+            td_before_vlo,
+            literal_fail,
+            vlo[i],
+            traj,
+        )
+        strides[i] = s
+        status[i] = st
+    return strides, status, vlo
+
+
+@njit(cache=True)
+def _fixed_lockstep(
+    rows, y0, beta0, energy, alpha, mass, stiffness, l0, g, dt, max_strides, max_time,
+    td_before_vlo, literal_fail, strides_out, status_out, vlo_out,
+):  # fmt: skip
+    """The seed's fixed-step procedure for the configurations ``rows``, all advanced one
+    step at a time in lock step (finished ones drop out of the active list).
+
+    Same arithmetic and event rules as :func:`run_walker` with ``locate=False``, so the
+    results are bit-identical; stepping independent configurations in one loop lets the
+    CPU overlap their dependency chains (sqrt, division), which a single trajectory
+    cannot. Failure precedence: fell > backwards > flight; take-off > front leg lifted.
+    """
+    n = rows.size
+    k_m = stiffness / mass
+    X = np.zeros(n)
+    Y = np.empty(n)
+    VX = np.empty(n)
+    VY = np.empty(n)
+    T = np.zeros(n)
+    TL = np.zeros(n)
+    XA = np.zeros(n)
+    XB = np.zeros(n)
+    YTD = np.empty(n)
+    TDX = np.empty(n)
+    PH = np.zeros(n, dtype=np.int64)
+    AFT = np.ones(n, dtype=np.bool_)
+    NS = np.zeros(n, dtype=np.int64)
+    active = np.arange(n)
+    for j in range(n):
+        r = rows[j]
+        a = alpha[r]
+        YTD[j] = l0 * math.sin(a)
+        TDX[j] = l0 * math.cos(a)
+        v2 = 2.0 * (energy[r] - 0.5 * stiffness * (l0 - y0[r]) ** 2 - mass * g * y0[r]) / mass
+        v = math.sqrt(v2) if v2 > 0.0 else 0.0
+        Y[j] = y0[r]
+        VX[j] = v * math.cos(beta0[r])
+        VY[j] = v * math.sin(beta0[r])
+        vlo_out[r, 0, 0] = 0.0
+        vlo_out[r, 0, 1] = 0.0
+        vlo_out[r, 0, 2] = Y[j]
+        vlo_out[r, 0, 3] = VX[j]
+        vlo_out[r, 0, 4] = VY[j]
+    n_act = n
+    l02 = l0 * l0
+    while n_act > 0:
+        w = 0
+        for q in range(n_act):
+            j = active[q]
+            r = rows[j]
+            status = -1
+            x = X[j]
+            y = Y[j]
+            t = T[j]
+            if t - TL[j] > max_time:
+                status = STALLED
+            else:
+                ph = PH[j]
+                xa = XA[j]
+                xb = XB[j]
+                vx = VX[j]
+                vy = VY[j]
+                xn, yn, vxn, vyn = _rk4(x, y, vx, vy, dt, ph, xa, xb, k_m, l0, g)
+                X[j] = xn
+                Y[j] = yn
+                VX[j] = vxn
+                VY[j] = vyn
+                T[j] = t + dt
+                if yn < 0.0:
+                    status = FELL
+                elif vxn < 0.0:
+                    status = BACKWARDS
+                elif ph == 0:
+                    dxs = xn - xa
+                    if (yn > l0) if literal_fail else (dxs * dxs + yn * yn > l02):
+                        status = FLIGHT
+                    elif (not AFT[j]) and xn >= xa:
+                        s = (xa - x) / (xn - x)
+                        ns = NS[j] + 1
+                        NS[j] = ns
+                        tv = t + s * dt
+                        vlo_out[r, ns, 0] = tv
+                        vlo_out[r, ns, 1] = x + s * (xn - x)
+                        vlo_out[r, ns, 2] = y + s * (yn - y)
+                        vlo_out[r, ns, 3] = vx + s * (vxn - vx)
+                        vlo_out[r, ns, 4] = vy + s * (vyn - vy)
+                        AFT[j] = True
+                        TL[j] = tv
+                        if ns >= max_strides:
+                            status = OK
+                        elif yn <= YTD[j] and vyn < 0.0:
+                            PH[j] = 1
+                            XB[j] = xn + TDX[j]
+                    elif (AFT[j] or td_before_vlo) and yn <= YTD[j] and vyn < 0.0:
+                        PH[j] = 1
+                        XB[j] = xn + TDX[j]
+                else:
+                    dxs = xn - xa
+                    if dxs * dxs + yn * yn >= l02:
+                        PH[j] = 0
+                        XA[j] = xb
+                        after = xn >= xb
+                        AFT[j] = after
+                        if after:
+                            status = VLO_SKIPPED
+                    else:
+                        dxs = xn - xb
+                        if dxs * dxs + yn * yn >= l02:
+                            status = FRONT_LIFT
+            if status >= 0:
+                strides_out[r] = NS[j]
+                status_out[r] = status
+            else:
+                active[w] = j
+                w += 1
+        n_act = w
