@@ -34,8 +34,10 @@ from leg_sim.templates.slip import (
     MAX_STANCE_HALF_PERIODS,
     OK,
     STATUS_NAMES,
+    ApexResult,
     SlipParams,
     apex_map,
+    apex_map_energy,
     apex_map_kernel,
 )
 from leg_sim.validation import InputError, check_real
@@ -631,11 +633,6 @@ class Staircase:
         return self.start_x + self.tread * np.arange(self.count)
 
 
-def _flat_window(terrain, x: float, height: float, margin: float, n: int = 9) -> bool:
-    xs = np.linspace(x - margin, x + margin, n)
-    return bool(np.all(np.abs(np.asarray(terrain.height(xs), dtype=float) - height) < 1e-9))
-
-
 def _edge_distance(terrain, x: float, height: float, reach: float = 1.0, res: float = 1e-3):
     """Distance (m) from ``x`` to the nearest point where the ground leaves ``height``."""
     offs = np.arange(res, reach, res)
@@ -688,6 +685,68 @@ class FootholdPlan:
     edge_distance: float
 
 
+def flat_windows(terrain, x_from: float, x_to: float, margin: float, res: float = 0.002):
+    """Level stretches of ``terrain`` in ``[x_from, x_to]`` shrunk by ``margin`` at each edge:
+    a list of ``(x_lo, x_hi, height)`` (m). Found by sampling ``terrain.height`` every ``res``."""
+    xs = np.arange(x_from, x_to + res, res)
+    hs = np.asarray(terrain.height(xs), dtype=float)
+    cut = np.nonzero(np.abs(np.diff(hs)) > 1e-9)[0]
+    starts = np.concatenate(([0], cut + 1))
+    ends = np.concatenate((cut, [xs.size - 1]))
+    out = []
+    for a, b in zip(starts, ends, strict=True):
+        lo = xs[a] + (margin if a > 0 else 0.0)
+        hi = xs[b] - (margin if b < xs.size - 1 else 0.0)
+        if hi >= lo:
+            out.append((float(lo), float(hi), float(hs[a])))
+    return out
+
+
+def alpha_for_foot(
+    params: SlipParams, apex_height: float, speed: float, ground_height: float, foot_offset: float
+) -> float:
+    """Touchdown angle (rad) that puts the foot ``foot_offset`` (m) ahead of the apex on ground
+    ``ground_height`` (m, relative). The offset ``v t_td(alpha) + l0 cos(alpha)`` falls strictly
+    as alpha grows, so the angle is unique; NaN when the offset is out of reach."""  # fmt: skip
+    g, L0 = params.gravity, params.rest_length
+    rel = apex_height - ground_height
+    if rel <= 0.0:
+        return math.nan
+    a_max = math.asin(min(rel / L0, 1.0)) - 1e-12
+
+    def off(a):
+        return speed * math.sqrt(max(2.0 * (rel - L0 * math.sin(a)) / g, 0.0)) + L0 * math.cos(a)
+
+    a_min = 1e-6
+    f_lo, f_hi = off(a_min) - foot_offset, off(a_max) - foot_offset
+    if f_lo < 0.0 or f_hi > 0.0:
+        return math.nan
+    return brentq(lambda a: off(a) - foot_offset, a_min, a_max, xtol=1e-14, rtol=1e-15)
+
+
+def _height_by_energy(params, y0, v0, alpha, h, target_apex, d_max):
+    """Energy input (J) that gives the target apex at this touchdown angle; None if none does
+    within a rest-length step of +-d_max."""
+    base = apex_map(params, y0, v0, alpha, h)
+    if not math.isfinite(base.bottom_length):
+        return None
+    lb, L0, k = base.bottom_length, params.rest_length, params.stiffness
+    d_lo = max(-d_max, lb - L0)
+    e_lo = 0.5 * k * ((L0 + d_lo - lb) ** 2 - (L0 - lb) ** 2) * (1.0 - 1e-12)
+    e_hi = 0.5 * k * ((L0 + d_max - lb) ** 2 - (L0 - lb) ** 2)
+
+    def f(e):
+        r = apex_map_energy(params, y0, v0, alpha, h, e)
+        return r.apex_height - target_apex if r.ok else math.nan
+
+    es = np.linspace(e_lo, e_hi, 9)
+    fs = [f(e) for e in es]
+    for i in range(len(es) - 1):  # the apex grows with the energy: first sign change
+        if math.isfinite(fs[i]) and math.isfinite(fs[i + 1]) and fs[i] * fs[i + 1] <= 0.0:
+            return brentq(f, es[i], es[i + 1], xtol=1e-9, rtol=1e-15)
+    return None
+
+
 def choose_foothold(
     params: SlipParams,
     terrain,
@@ -699,99 +758,136 @@ def choose_foothold(
     target_speed: float,
     *,
     margin: float = 0.05,
-    speed_band: float = 1.0,
-    n_speeds: int = 21,
-    apex_band: float = 0.0,
-    n_apexes: int = 1,
     reach: float = 4.0,
+    resolution: float = 0.02,
+    max_rest_length_change: float = 0.3,
+    apex_over_terrain: bool = True,
+    level_change_weight: float = 0.5,
     lookahead: bool = True,
+    max_tries: int = 8,
 ) -> FootholdPlan:
-    """Pick next-apex targets so the foot lands on level ground at least ``margin`` from an edge.
+    """Place the foot on level ground at least ``margin`` from every edge, holding the apex
+    height and trading speed for step length (Hodgins & Raibert-style).
 
-    Hodgins & Raibert-style step-length adjustment through the forward speed: candidate target
-    speeds within ``target_speed +- speed_band`` (and, optionally, target apexes within
-    ``+- apex_band``) are tried, nearest to the nominal first; for each, every ground height met
-    in ``[x_apex, x_apex + reach]`` is a candidate landing level, and the exact deadbeat gives the
-    touchdown angle and so the foot position. A candidate is accepted when the deadbeat is
-    feasible, the ground is at the assumed level over ``foot_x +- margin``, and the foot's path
-    from the apex clears the terrain. Among accepted candidates at the smallest target change,
-    the one with the smallest change of ground level wins (least energy to manage), then the
-    one farthest from an edge. With ``lookahead`` a candidate is taken only if the hop after
-    it also has an acceptable foothold (one-hop lookahead; the greedy choice can run into a
-    state from which the next stairs are out of reach); if none passes, the best greedy one
-    is returned.
+    The foot position fixes the touchdown angle (:func:`alpha_for_foot`) and the stance energy
+    then sets the next apex height to ``target_apex``; the next speed is what that leaves.
+    Candidate foot positions every ``resolution`` over the level stretches within ``reach``
+    ahead (shrunk by ``margin``) are ranked by ``|next speed - target_speed|``, so where the
+    unconstrained deadbeat foothold is clear of the edges it is (nearly) the choice, and
+    elsewhere the speed changes just enough to step onto a tread. A candidate also needs the
+    foot's path from the apex to clear the terrain. With ``lookahead`` the best candidate from
+    whose next apex another acceptable foothold exists is taken (up to ``max_tries``).
+    With ``apex_over_terrain`` the apex target is kept above the ground *under the next apex*
+    (on stairs up the apex lies over higher treads than the one landed on; holding it only
+    above the landing tread runs out of height within a few hops). ``level_change_weight``
+    (m/s per m) prefers small drops and climbs per hop among equally good speeds.
 
     Args:
         terrain: any object with a vectorised ``height(x)`` (m).
         x_apex: absolute apex x (m). ground_here: height of the ground under the apex (m).
         apex_height: apex above ``ground_here`` (m). speed: apex speed (m/s).
-        target_apex, target_speed: nominal next-apex targets (m, m/s).
+        target_apex, target_speed: wanted next apex height (above its ground) and speed.
+        max_rest_length_change: actuator limit on the rest-length step (m).
     """
     margin = check_real("margin", margin, lo=0.0)
-    xs = np.linspace(x_apex, x_apex + reach, int(reach / 0.005) + 1)
-    levels = np.unique(np.round(np.asarray(terrain.height(xs), dtype=float), 12))
-    dv = np.linspace(-speed_band, speed_band, n_speeds) if n_speeds > 1 else np.zeros(1)
-    dy = np.linspace(-apex_band, apex_band, n_apexes) if n_apexes > 1 else np.zeros(1)
-    cands = sorted(((abs(a) / max(speed_band, 1e-12) + abs(b) / max(apex_band, 1e-12), a, b)
-                    for a in dv for b in dy), key=lambda c: c[0])  # fmt: skip
-    fallback: FootholdPlan | None = None
-    i = 0
-    while i < len(cands):
-        j = i
-        while j < len(cands) and cands[j][0] <= cands[i][0] + 1e-12:
-            j += 1
-        plans: list[tuple[tuple[float, float], FootholdPlan]] = []
-        for _, a, b in cands[i:j]:
-            vt, yt = target_speed + a, target_apex + b
-            if vt < 0 or yt <= 0:
+    resolution = check_real("resolution", resolution, lo=0.0, lo_open=True)
+    y0, v0 = apex_height, speed
+    g, L0 = params.gravity, params.rest_length
+
+    def evaluate(x: float, lvl: float):
+        h = lvl - ground_here
+        a = alpha_for_foot(params, y0, v0, h, x - x_apex)
+        if not math.isfinite(a):
+            return None
+        t_td = math.sqrt(max(2.0 * (y0 - h - L0 * math.sin(a)) / g, 0.0))
+        if not foot_path_clear(params, terrain, x_apex, ground_here + y0, v0, a, t_td):
+            return None
+        y_goal = target_apex
+        if apex_over_terrain:  # aim above the ground under the next apex, not the tread
+            r0 = apex_map(params, y0, v0, a, h)
+            if r0.ok:
+                under = float(terrain.height(x_apex + r0.next_apex_x))
+                y_goal = target_apex + max(under - lvl, 0.0)
+        e = _height_by_energy(params, y0, v0, a, h, y_goal, max_rest_length_change)
+        if e is None:
+            return None
+        r = apex_map_energy(params, y0, v0, a, h, e)
+        if not r.ok:
+            return None
+        dist = _edge_distance(terrain, x, lvl)
+        dec = RunningDeadbeat(a, r.rest_length_change, r.energy_input, r.apex_height, r.speed,
+                              True, "ok", r.foot_x, r.touchdown_time)  # fmt: skip
+        plan = FootholdPlan(True, dec, y_goal, r.speed, lvl, x, dist)
+        cost = abs(r.speed - target_speed) + level_change_weight * abs(h)
+        return (cost, -dist, plan, r)
+
+    cands = []
+    for lo, hi, lvl in flat_windows(terrain, x_apex, x_apex + reach, margin):
+        n = max(int(math.ceil((hi - lo) / resolution)) + 1, 1)
+        xs = np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
+        row = [evaluate(float(x), lvl) for x in xs]
+        ok = [c for c in row if c is not None]
+        if not ok:
+            continue
+        cands.extend(ok)
+        # Refine the window's best sample: the foot position where the next speed equals the
+        # target, between the best sample and a neighbour on the other side of it.
+        i = min((k for k in range(n) if row[k] is not None), key=lambda k: row[k][0])
+        for j in (i - 1, i + 1):
+            if not (0 <= j < n) or row[j] is None:
                 continue
-            for lvl in levels:
-                h = float(lvl - ground_here)
-                dec = running_deadbeat(params, apex_height, speed, h, yt, vt)
-                if not dec.feasible:
-                    continue
-                fx = x_apex + dec.foot_x
-                if not _flat_window(terrain, fx, float(lvl), margin):
-                    continue
-                if not foot_path_clear(params, terrain, x_apex, ground_here + apex_height, speed,
-                                       dec.alpha, dec.touchdown_time):  # fmt: skip
-                    continue
-                dist = _edge_distance(terrain, fx, float(lvl))
-                key = (round(abs(h), 9), -dist)
-                plans.append((key, FootholdPlan(True, dec, yt, vt, float(lvl), fx, dist)))
-        plans.sort(key=lambda kp: kp[0])
-        for _, plan in plans:
-            if not lookahead:
-                return plan
-            fallback = fallback or plan
-            dec = plan.decision
-            r = apex_map(params, apex_height, speed, dec.alpha, plan.landing_height - ground_here,
-                         dec.rest_length_change)  # fmt: skip
-            if not r.ok:
+            s_i = row[i][2].target_speed - target_speed
+            s_j = row[j][2].target_speed - target_speed
+            if s_i * s_j >= 0.0:
                 continue
-            nxt = choose_foothold(
-                params,
-                terrain,
-                x_apex + r.next_apex_x,
-                plan.landing_height,
-                r.apex_height,
-                r.speed,
-                target_apex,
-                target_speed,
-                margin=margin,
-                speed_band=speed_band,
-                n_speeds=n_speeds,
-                apex_band=apex_band,
-                n_apexes=n_apexes,
-                reach=reach,
-                lookahead=False,
-            )
-            if nxt.found:
-                return plan
-        i = j
-    if fallback is not None:
-        return fallback
-    return FootholdPlan(False, None, target_apex, target_speed, math.nan, math.nan, math.nan)
+
+            def speed_err(x, lvl=lvl):
+                c = evaluate(x, lvl)
+                return math.nan if c is None else c[2].target_speed - target_speed
+
+            try:
+                x_star = brentq(speed_err, float(xs[min(i, j)]), float(xs[max(i, j)]),
+                                xtol=1e-6)  # fmt: skip
+            except ValueError:
+                continue
+            c = evaluate(x_star, lvl)
+            if c is not None:
+                cands.append(c)
+            break
+    if not cands:
+        return FootholdPlan(False, None, target_apex, target_speed, math.nan, math.nan, math.nan)
+    cands.sort(key=lambda c: (c[0], c[1]))
+    if not lookahead:
+        return cands[0][2]
+    # Lookahead tries the best candidate of each level stretch first (neighbours 2 cm apart
+    # mostly share their fate), then the rest.
+    seen, order = set(), []
+    for c in cands:
+        if c[2].landing_height not in seen:
+            seen.add(c[2].landing_height)
+            order.append(c)
+    order += [c for c in cands if c not in order]
+    for _, _, plan, r in order[:max_tries]:
+        nxt = choose_foothold(
+            params,
+            terrain,
+            x_apex + r.next_apex_x,
+            plan.landing_height,
+            r.apex_height,
+            r.speed,
+            target_apex,
+            target_speed,
+            margin=margin,
+            reach=reach,
+            resolution=resolution,
+            max_rest_length_change=max_rest_length_change,
+            apex_over_terrain=apex_over_terrain,
+            level_change_weight=level_change_weight,
+            lookahead=False,
+        )
+        if nxt.found:
+            return plan
+    return cands[0][2]
 
 
 def run_course(
@@ -963,8 +1059,6 @@ def blind_hop(
     the ground actually met (its height is known once the foot is down), with the rest-length
     step limited to ``+- max_rest_length_change`` (m) if given.
     """
-    from leg_sim.templates.slip import ApexResult, apex_map_energy
-
     t_td, a = touchdown_under_schedule(params, apex_height, schedule, ground_height)
     if not math.isfinite(t_td):
         nan = math.nan
