@@ -688,15 +688,16 @@ class FootholdPlan:
 def flat_windows(terrain, x_from: float, x_to: float, margin: float, res: float = 0.002):
     """Level stretches of ``terrain`` in ``[x_from, x_to]`` shrunk by ``margin`` at each edge:
     a list of ``(x_lo, x_hi, height)`` (m). Found by sampling ``terrain.height`` every ``res``."""
-    xs = np.arange(x_from, x_to + res, res)
+    pad = margin + 2.0 * res  # edges just outside the interval still count
+    xs = np.arange(x_from - pad, x_to + pad + res, res)
     hs = np.asarray(terrain.height(xs), dtype=float)
     cut = np.nonzero(np.abs(np.diff(hs)) > 1e-9)[0]
     starts = np.concatenate(([0], cut + 1))
     ends = np.concatenate((cut, [xs.size - 1]))
     out = []
     for a, b in zip(starts, ends, strict=True):
-        lo = xs[a] + (margin if a > 0 else 0.0)
-        hi = xs[b] - (margin if b < xs.size - 1 else 0.0)
+        lo = max(xs[a] + (margin if a > 0 else 0.0), x_from)
+        hi = min(xs[b] - (margin if b < xs.size - 1 else 0.0), x_to)
         if hi >= lo:
             out.append((float(lo), float(hi), float(hs[a])))
     return out
@@ -763,6 +764,7 @@ def choose_foothold(
     max_rest_length_change: float = 0.3,
     apex_over_terrain: bool = True,
     level_change_weight: float = 0.5,
+    min_leg_fraction: float = 0.6,
     lookahead: bool = True,
     max_tries: int = 8,
 ) -> FootholdPlan:
@@ -780,7 +782,9 @@ def choose_foothold(
     With ``apex_over_terrain`` the apex target is kept above the ground *under the next apex*
     (on stairs up the apex lies over higher treads than the one landed on; holding it only
     above the landing tread runs out of height within a few hops). ``level_change_weight``
-    (m/s per m) prefers small drops and climbs per hop among equally good speeds.
+    (m/s per m) prefers small drops and climbs per hop among equally good speeds. Landings
+    that compress the leg below ``min_leg_fraction * l0`` are refused (a real leg bottoms
+    out; the template alone would absorb metre-high drops).
 
     Args:
         terrain: any object with a vectorised ``height(x)`` (m).
@@ -793,6 +797,7 @@ def choose_foothold(
     resolution = check_real("resolution", resolution, lo=0.0, lo_open=True)
     y0, v0 = apex_height, speed
     g, L0 = params.gravity, params.rest_length
+    min_leg = check_real("min_leg_fraction", min_leg_fraction, lo=0.0, hi=1.0, hi_open=True) * L0
 
     def evaluate(x: float, lvl: float):
         h = lvl - ground_here
@@ -812,7 +817,7 @@ def choose_foothold(
         if e is None:
             return None
         r = apex_map_energy(params, y0, v0, a, h, e)
-        if not r.ok:
+        if not r.ok or r.bottom_length < min_leg:
             return None
         dist = _edge_distance(terrain, x, lvl)
         dec = RunningDeadbeat(a, r.rest_length_change, r.energy_input, r.apex_height, r.speed,
@@ -883,6 +888,7 @@ def choose_foothold(
             max_rest_length_change=max_rest_length_change,
             apex_over_terrain=apex_over_terrain,
             level_change_weight=level_change_weight,
+            min_leg_fraction=min_leg_fraction,
             lookahead=False,
         )
         if nxt.found:
@@ -1110,15 +1116,32 @@ def blind_run(
 
 
 def largest_survived_step(
-    survives: Callable[[float], bool], direction: float, step: float = 0.01, limit: float = 1.5
+    survives: Callable[[float], bool],
+    direction: float,
+    step: float = 0.01,
+    limit: float = 1.5,
+    coarse: float | None = None,
 ) -> float:
     """Largest ``|h|`` (m) in the given direction (+1 up, -1 down) such that every step from
-    ``step`` up to it (in increments of ``step``) is survived; 0 if the first one fails."""
-    best = 0.0
-    n = int(round(limit / step))
-    for i in range(1, n + 1):
-        h = direction * i * step
-        if not survives(h):
-            break
-        best = abs(h)
-    return best
+    ``step`` up to it (in increments of ``step``) is survived; 0 if the first one fails.
+
+    With ``coarse`` (a multiple of ``step``) the scan first walks in ``coarse`` increments and
+    then fills in the last coarse interval at ``step`` resolution (cheaper; assumes no
+    isolated failures between coarse points)."""
+
+    def scan(start: float, inc: float, stop: float) -> tuple[float, bool]:
+        best = start
+        n = int(round((stop - start) / inc))
+        for i in range(1, n + 1):
+            h = start + i * inc
+            if not survives(direction * h):
+                return best, True
+            best = h
+        return best, False
+
+    if coarse is None or coarse <= step:
+        return round(scan(0.0, step, limit)[0], 12)
+    best, failed = scan(0.0, coarse, limit)
+    if not failed:
+        return round(best, 12)
+    return round(scan(best, step, min(best + coarse, limit))[0], 12)

@@ -158,7 +158,7 @@ def _check_footholds(stairs: Staircase, log, margin: float):
         (0.1, 0.5, 5.0, 1.3),  # 10 cm / 0.5 m at running speed, up and down
         (-0.1, 0.5, 5.0, 1.1),
         (0.17, 0.28, 1.0, 1.4),  # human stairs: slow bounding, several treads a hop
-        (-0.17, 0.28, 1.5, 1.1),
+        (-0.17, 0.28, 1.0, 1.0),
     ],
 )
 def test_footholds_keep_clear_of_nosings(rise, tread, speed, apex):
