@@ -209,7 +209,9 @@ def bench_robustness() -> dict:
             "success_rates": [r["success_rate"] for r in rows]}  # fmt: skip
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None) -> dict:
+    """Run every benchmark, print one line each, write ``bench_running.json``; return the
+    results (``make bench`` collects them)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline-angles", type=int, default=6,
                     help="angles of the solve_ivp baseline actually timed (>= 1)")  # fmt: skip
@@ -245,8 +247,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"noise robustness study (3 levels x 200 trials x 50 hops): {r['noise_study_s']:.1f} s,"
           f" success {', '.join(f'{100 * x:.1f}%' for x in r['success_rates'])}")  # fmt: skip
     write_json(args.out / "bench_running.json", res)
-    return 0
+    return res
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()
+    sys.exit(0)
