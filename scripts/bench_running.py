@@ -26,7 +26,7 @@ from scipy.optimize import brentq
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from controllers.deadbeat_running import RunningDeadbeatTable, running_deadbeat  # noqa: E402
+from controllers.deadbeat import RunningDeadbeatTable, running_deadbeat  # noqa: E402
 from leg_sim.fileio import write_json  # noqa: E402
 from leg_sim.templates.slip import SlipParams, apex_map  # noqa: E402
 from leg_sim.templates.slip_batch import apex_map_batch  # noqa: E402

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.deadbeat_running import (
+from controllers.deadbeat import (
     AngleSchedule,
     RunningDeadbeatTable,
     Staircase,

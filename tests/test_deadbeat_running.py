@@ -8,7 +8,7 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from controllers.deadbeat_running import (
+from controllers.deadbeat import (
     AngleSchedule,
     RunningDeadbeatTable,
     Staircase,
