@@ -39,7 +39,11 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser with every registered subcommand."""
-    parser = _Parser(prog="leg-sim", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="leg-sim",
+        description="Compliant-legged robots on stairs and rough ground: spring-mass "
+        "templates, deadbeat control and a MuJoCo jointed leg.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
         mod = importlib.import_module(name)
