@@ -85,3 +85,86 @@ class ResidualFit:
         self.height += g * (height_error - self.height)
         self.speed += g * (speed_error - self.speed)
         self.samples += 1
+
+
+class WarmDeadbeat:
+    """:func:`~controllers.deadbeat_running.running_deadbeat` with a warm start (same call
+    signature and result type).
+
+    Consecutive hops ask nearly the same question, so a secant iteration on the touchdown
+    angle started from the previous answer converges in a few evaluations of the accurate
+    apex map (~0.2 ms instead of the full scan's ~2 ms). The answer is accepted only when it
+    meets the target to ``FEASIBLE_TOL`` on the ordinary (falling) branch of the map;
+    anything else falls back to the exact solver, so the decisions are the solver's.
+    """
+
+    def __init__(self, max_iter: int = 8):
+        self.max_iter = max_iter
+        self.last_alpha: float | None = None
+        self.last_slope: float | None = None  #: d(next apex)/d(alpha) there (m/rad)
+        self.fallbacks = 0
+
+    def __call__(self, params, apex_height, speed, ground_height, target_apex, target_speed=None):
+        from controllers.deadbeat_running import (
+            ALPHA_SEARCH,
+            FEASIBLE_TOL,
+            RunningDeadbeat,
+            _Map,
+            required_energy_input,
+            running_deadbeat,
+        )
+
+        y0, v0, h, yt = float(apex_height), float(speed), float(ground_height), float(target_apex)
+        vt = None if target_speed is None else float(target_speed)
+        if self.last_alpha is not None and v0 >= 0.0 and yt > 0.0 and (vt is None or vt >= 0):
+            mode = vt is not None
+            dE = required_energy_input(params, y0, v0, h, yt, vt) if mode else 0.0
+            fmap = _Map(params, y0, v0, h, mode, dE)
+            lo, hi = ALPHA_SEARCH
+
+            def f(a):
+                o = fmap(a)
+                return (o[1] - yt if fmap.usable(o) else math.nan), o
+
+            a0 = self.last_alpha
+            f0, o0 = f(a0)
+            slope0 = self.last_slope
+            if math.isfinite(f0) and slope0 is not None and slope0 < 0.0:
+                a1 = min(max(a0 - f0 / slope0, lo), hi)  # Newton step with the last slope
+                if abs(a1 - a0) < 1e-9:
+                    a1 = a0 - 1e-4
+            else:
+                a1 = a0 - 0.01
+            f1, o1 = f(a1)
+            for _ in range(self.max_iter):
+                if not (math.isfinite(f0) and math.isfinite(f1)) or f1 == f0:
+                    break
+                slope = (f1 - f0) / (a1 - a0)
+                if slope >= 0.0:  # rising branch: let the exact solver choose
+                    break
+                a2 = a1 - f1 / slope
+                if not lo <= a2 <= hi:
+                    break
+                a0, f0 = a1, f1
+                a1 = a2
+                f1, o1 = f(a1)
+                if math.isfinite(f1) and abs(f1) <= 0.1 * FEASIBLE_TOL:
+                    self.last_alpha = a1
+                    self.last_slope = slope
+                    return RunningDeadbeat(
+                        alpha=float(a1),
+                        rest_length_change=float(o1[13]),
+                        energy_input=float(o1[5]),
+                        predicted_apex=float(o1[1]),
+                        predicted_speed=float(o1[2]),
+                        feasible=True,
+                        message="ok",
+                        foot_x=float(o1[8]),
+                        touchdown_time=float(o1[10]),
+                    )
+        self.fallbacks += 1
+        r = running_deadbeat(params, y0, v0, h, yt, vt)
+        if r.feasible:
+            self.last_alpha = r.alpha
+            self.last_slope = None
+        return r

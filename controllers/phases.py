@@ -33,11 +33,12 @@ import numpy as np
 
 from controllers.anchor_template import (
     ResidualFit,
+    WarmDeadbeat,
     damping_loss,
     impact_loss,
     slip_params_for,
 )
-from controllers.deadbeat_running import running_deadbeat
+from leg_sim.sim import JointCommand
 from leg_sim.validation import check_positive, check_real
 
 PHASES = ("I", "IIa", "IIb", "III")
@@ -50,8 +51,10 @@ class PhaseGains:
     ``target_apex`` (m above the landing ground) and ``target_speed`` (m/s) of every
     apex; hip/knee PD gains (N m/rad, N m s/rad); ``knee_hold`` (N m) pushes the
     straight knee into its stop in stance and phase III; ``fold_angle`` (rad) of the
-    knee in IIa; ``vertical_tol`` (rad) thigh angle ending IIa; ``straight_tol`` (rad)
-    knee angle ending IIb; ``touch_force`` (N) touchdown/liftoff threshold;
+    knee in IIa where stair edges lie ahead, ``fold_angle_level`` (rad) elsewhere (a
+    small fold swings and settles faster); ``vertical_tol`` (rad) thigh angle ending
+    IIa; ``straight_tol`` (rad) knee angle ending IIb; ``touch_force`` (N)
+    touchdown/liftoff threshold;
     ``nosing_margin`` (m) clearance of the foothold from any stair edge;
     ``leg_clearance`` (m) the straight leg must keep above a nosing it passes over at
     touchdown; ``fit_gain`` weight of each hop in the residual fit (0 disables it);
@@ -61,15 +64,16 @@ class PhaseGains:
 
     target_apex: float = 1.1
     target_speed: float = 1.0
-    hip_kp: float = 3000.0
-    hip_kd: float = 120.0
-    knee_kp: float = 1200.0
-    knee_kd: float = 40.0
+    hip_kp: float = 10000.0
+    hip_kd: float = 400.0
+    knee_kp: float = 3000.0
+    knee_kd: float = 80.0
     knee_hold: float = 20.0
     fold_angle: float = 1.4
+    fold_angle_level: float = 0.5
     vertical_tol: float = 0.08
     straight_tol: float = 0.03
-    touch_force: float = 20.0
+    touch_force: float = 10.0
     nosing_margin: float = 0.08
     leg_clearance: float = 0.05
     fit_gain: float = 0.5
@@ -82,6 +86,7 @@ class PhaseGains:
             check_positive(f, getattr(self, f))
         check_real("knee_hold", self.knee_hold, lo=0.0, hi=1e3)
         check_real("fold_angle", self.fold_angle, lo=0.0, hi=3.0)
+        check_real("fold_angle_level", self.fold_angle_level, lo=0.0, hi=3.0)
         check_positive("vertical_tol", self.vertical_tol)
         check_positive("straight_tol", self.straight_tol)
         check_positive("touch_force", self.touch_force)
@@ -116,6 +121,8 @@ class HopRecord:
     foothold_ground: float = math.nan
     measured_apex: float = math.nan  #: next apex above the actual landing ground
     measured_speed: float = math.nan
+    ballistic_apex: float = math.nan  #: next apex predicted from the liftoff state (m)
+    ballistic_speed: float = math.nan
     thrust: float = 0.0
     phases: list[str] = field(default_factory=list)
 
@@ -134,7 +141,7 @@ class PhaseController:
         self.leg = leg
         self.gains = gains or PhaseGains()
         self.template = slip_params_for(leg)
-        self.deadbeat = deadbeat or running_deadbeat
+        self.deadbeat = deadbeat or WarmDeadbeat()
         self._edges_given = None if edges is None else np.sort(np.asarray(edges, dtype=float))
         self.fit = ResidualFit(gain=self.gains.fit_gain)
         self.phase = "III"
@@ -170,8 +177,8 @@ class PhaseController:
         centre (m3), as the leg's design places them (LegParams).
         """
         lp = self.leg
-        hip, c1, knee, c2 = o.joint_pos
-        dhip, dc1, dknee, dc2 = o.joint_vel
+        hip, c1, knee, c2 = o.joint_pos.tolist()
+        dhip, dc1, dknee, dc2 = o.joint_vel.tolist()
         lu = lp.upper_length - c1
         ll = lp.lower_length - lp.foot_radius - c2
         s1, k1 = math.sin(hip), math.cos(hip)
@@ -206,6 +213,13 @@ class PhaseController:
         top = max(float(t(ex - 0.01)) for ex in behind)
         return fz > top + self.gains.leg_clearance
 
+    def _fold_for(self, x: float) -> float:
+        """Knee fold for this flight: the full fold only with stair edges within 2 m ahead."""
+        e = self._edges
+        if e.size and np.any((e > x - 0.5) & (e < x + 2.0)):
+            return self.gains.fold_angle
+        return self.gains.fold_angle_level
+
     def _find_edges(self, terrain) -> np.ndarray:
         xs = np.arange(-2.0, 200.0, 0.005)
         h = np.asarray(terrain(xs), dtype=float)
@@ -238,19 +252,29 @@ class PhaseController:
         self._pending: HopRecord | None = None
         self._td_speed = 0.0
         self._liftoff_time = -math.inf
+        self._planned = False
+        self._fold = self.gains.fold_angle_level
         self.touchdown_errors: list[float] = []
+        self.cmd = JointCommand()
+        self._cmd_key = None
         com = self._com(o)
         self._vz_prev = com[3]
         if self.phase != "I" and com[3] <= 0.0:
             self._on_apex(o, com)  # starting at (or after) an apex: plan this flight now
 
-    def act(self, o) -> dict[str, float]:
+    def act(self, o) -> JointCommand:
         g = self.gains
-        hip, c1, knee, c2 = o.joint_pos
-        hip_d, c1_d, knee_d, c2_d = o.joint_vel
+        hip, c1, knee, c2 = o.joint_pos.tolist()
         touching = o.foot_force > g.touch_force
-        com = self._com(o)
-        vz = com[3]
+        # The CoM's vertical velocity is needed only near an apex: elsewhere its sign is
+        # the torso's (the leg's masses move the CoM by well under 0.8 m/s).
+        bvz = float(o.body_vel[1])
+        if self.phase != "I" and -0.8 < bvz < 0.8:
+            com = self._com(o)
+            vz = com[3]
+        else:
+            com = None
+            vz = bvz
 
         # ---- transitions -------------------------------------------------------
         if self.phase != "I" and touching and o.time - self._liftoff_time > g.refractory:
@@ -259,48 +283,65 @@ class PhaseController:
             self._enter("IIa", o.time)
             self._thrust = 0.0
             self._liftoff_time = float(o.time)
+            self._planned = False
+            self._fold = self._fold_for(float(o.body_pos[0]))
+        if not self._planned and self.phase == "IIa" and o.foot_force <= 0.5 * g.touch_force:
+            self._on_liftoff(o)  # ballistic from here: plan the next landing now
         if self.phase != "I" and self._vz_prev > 0.0 >= vz:
-            self._on_apex(o, com)
+            self._on_apex(o, com if com is not None else self._com(o))
         self._vz_prev = vz
         if (
             self.phase == "IIa"
             and abs(hip) < g.vertical_tol
-            and (knee > 0.5 * g.fold_angle or o.time - self._liftoff_time > 0.15)
+            and (knee > 0.5 * self._fold or o.time - self._liftoff_time > 0.15)
         ):
             self._enter("IIb", o.time)
         target_hip = math.pi / 2 - self._alpha
         if self.phase == "IIb" and knee < g.straight_tol and abs(hip - target_hip) < g.straight_tol:
             self._enter("III", o.time)
 
-        # ---- joint-level control ------------------------------------------------
-        if self.phase == "I":
-            tau_hip = 0.0
-            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d - g.knee_hold
-            rate = c1_d + c2_d
+        # ---- joint-level set-points (the drives run the servos every physics step) --
+        ph = self.phase
+        if ph == "I":
+            rate = o.joint_vel[1] + o.joint_vel[3]
             if not self._bottom and self._rate_prev > 0.0 >= rate and c1 + c2 > 0.005:
                 self._bottom = True
                 self._thrust = self._thrust_for(c1)
             self._rate_prev = rate
-            thrust = self._thrust
-        elif self.phase == "IIa":
-            tau_hip = -g.hip_kp * hip - g.hip_kd * hip_d
-            fold = g.fold_angle if self._fold_clear(o) else 0.0
-            tau_knee = g.knee_kp * (fold - knee) - g.knee_kd * knee_d
-            thrust = 0.0
-        elif self.phase == "IIb":
-            tau_hip = g.hip_kp * (target_hip - hip) - g.hip_kd * hip_d
-            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d
-            thrust = 0.0
-        else:  # III
-            tau_hip = g.hip_kp * (target_hip - hip) - g.hip_kd * hip_d
-            tau_knee = -g.knee_kp * knee - g.knee_kd * knee_d - g.knee_hold
-            thrust = 0.0
-        lp = self.leg
-        return {
-            "hip": min(max(tau_hip, -lp.hip_torque_limit), lp.hip_torque_limit),
-            "knee": min(max(tau_knee, -lp.knee_torque_limit), lp.knee_torque_limit),
-            "thrust": thrust,
-        }
+            key = (ph, self._thrust)
+        elif ph == "IIa":
+            fold = self._fold if self._fold_clear(o) else 0.0
+            key = (ph, fold)
+        else:
+            key = (ph, target_hip)
+        if key != self._cmd_key:
+            self._cmd_key = key
+            self._set_command(ph, key[1])
+        return self.cmd
+
+    def _set_command(self, ph: str, value: float) -> None:
+        """Servo set-points and gains for phase ``ph`` (actuator order hip, knee, thrust)."""
+        g = self.gains
+        c = self.cmd
+        f, t, kp, kd = c.force, c.target, c.kp, c.kd
+        f[:] = 0.0
+        t[:] = 0.0
+        kp[:] = 0.0
+        kd[:] = 0.0
+        # knee: straight (target 0) unless folding in IIa
+        kp[1], kd[1] = g.knee_kp, g.knee_kd
+        if ph == "I":
+            f[1] = -g.knee_hold  # press the straight knee onto its stop; hip free
+            f[2] = value  # thrust
+        elif ph == "IIa":
+            kp[0], kd[0] = g.hip_kp, g.hip_kd  # thigh to vertical
+            t[1] = value
+        else:
+            kp[0], kd[0] = g.hip_kp, g.hip_kd
+            t[0] = value
+            if ph == "III":
+                f[1] = -g.knee_hold
+        c.changed()
 
     # ----------------------------------------------------------------- events
     def _enter(self, phase: str, t: float) -> None:
@@ -345,27 +386,47 @@ class PhaseController:
         return self._current.energy_input if self._current is not None else 0.0
 
     def _on_apex(self, o, com) -> None:
-        x = float(o.body_pos[0])
+        """Apex: record MuJoCo's apex for the hop that landed last (template-anchor check)."""
         z = com[1] + self._hip_offset
-        vx = max(0.0, com[2])
         prev = self._pending
-        if prev is not None and prev.phases:
+        if prev is not None:
             prev.measured_apex = z - self._ground
-            prev.measured_speed = vx
-            self.fit.update(
-                prev.measured_apex - prev.predicted_apex, prev.measured_speed - prev.predicted_speed
-            )
+            prev.measured_speed = max(0.0, com[2])
             self._pending = None
-        y = z - self._ground
+        if not self._planned:  # no liftoff plan (the start): plan from this apex
+            self._plan_from(float(o.body_pos[0]), z - self._ground, max(0.0, com[2]), o)
+
+    def _on_liftoff(self, o) -> None:
+        """First ballistic tick after liftoff: the coming apex is known exactly (the CoM
+        flies a parabola), so the fit is updated and the next landing planned now, a whole
+        flight before touchdown, leaving the swing time to settle on the angle."""
+        cx, cz, cvx, cvz = self._com(o)
+        grav = self.leg.gravity
+        t_up = max(0.0, cvz) / grav
+        z = cz + 0.5 * max(0.0, cvz) ** 2 / grav + self._hip_offset
+        vx = max(0.0, cvx)
+        x = float(o.body_pos[0]) + cvx * t_up
+        prev = self._pending
+        if prev is not None:
+            prev.ballistic_apex = z - self._ground
+            prev.ballistic_speed = vx
+            self.fit.update(
+                prev.ballistic_apex - prev.predicted_apex,
+                prev.ballistic_speed - prev.predicted_speed,
+            )
+        self._plan_from(x, z - self._ground, vx, o, apex_time=float(o.time) + t_up)
+
+    def _plan_from(self, x: float, y: float, vx: float, o, apex_time: float | None = None):
         if self.hops:
             self._stride = min(2.0, max(0.2, x - self.hops[-1].apex_x))
         rec = self._plan(x, y, vx, o)
-        rec.phases.append(self.phase)  # the phase the apex fell in
+        if apex_time is not None:
+            rec.apex_time = apex_time
+        rec.phases.append(self.phase)  # the phase the plan was made in
         self.hops.append(rec)
         self._current = rec
         self._alpha = rec.alpha
-        if self.phase == "III":
-            pass
+        self._planned = True
 
     # ----------------------------------------------------------------- planning
     def _plan(self, x: float, y: float, v: float, o) -> HopRecord:

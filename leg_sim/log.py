@@ -47,16 +47,18 @@ class LogWriter:
         self.columns = tuple(columns) + ("phase", "events")
         self._csv.writerow(self.columns)
         self._n = len(columns)
-        self._buf: list[list] = []
+        self._buf: list[str] = []
         self._flush_every = flush_every
         self.rows = 0
 
     def write(self, values: np.ndarray, phase: str = "", events: str = "") -> None:
-        """Append one row: ``values`` (len(columns) floats), phase name, ';'-joined events."""
-        row = [repr(v) for v in values.tolist()]
-        row.append(phase)
-        row.append(events)
-        self._buf.append(row)
+        """Append one row: ``values`` (len(columns) floats), phase name, ';'-joined events.
+
+        The row is formatted here (``repr`` of each float, the csv module's dialect: comma
+        separated, CRLF, text fields quoted only when they hold a comma, quote or newline).
+        """
+        line = ",".join(map(repr, values.tolist()))
+        self._buf.append(f"{line},{_text(phase)},{_text(events)}\r\n")
         self.rows += 1
         if len(self._buf) >= self._flush_every:
             self.flush()
@@ -64,7 +66,7 @@ class LogWriter:
     def flush(self) -> None:
         """Write buffered rows to the temporary file (visible to ``tail -f``)."""
         if self._buf and self._fh is not None:
-            self._csv.writerows(self._buf)
+            self._fh.write("".join(self._buf))
             self._buf.clear()
             self._fh.flush()
 
@@ -85,6 +87,12 @@ class LogWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _text(s: str) -> str:
+    if any(c in s for c in ',"\r\n'):
+        return '"' + s.replace('"', '""') + '"'
+    return s
 
 
 def read_log(path: str | os.PathLike) -> dict[str, np.ndarray]:

@@ -1,12 +1,30 @@
 """The rollout loop: a controller drives the jointed leg over a course in MuJoCo.
 
 Data flow: the scene's physics -> :class:`Observation` (sensors only) -> the
-controller's ``act`` -> actuator controls -> ``mj_step`` -> event detection ->
+controller's ``act`` -> the joint drives -> ``mj_step`` -> event detection ->
 the log. Any object with ``reset(observation)`` and ``act(observation)`` is a
-controller (:class:`Controller`); ``act`` returns controls either as a mapping
-``{"hip": N m, "knee": N m, "thrust": N}`` (missing names are 0) or as an array
-in actuator order. An optional ``phase`` attribute (a short string) is logged.
+controller (:class:`Controller`). ``act`` returns either
+
+* a :class:`JointCommand`: per actuator a feed-forward force, a servo set-point and
+  servo gains. The drives (the MJCF's affine ``general`` actuators) then apply
+  ``force + kp (target - q) - kd qdot`` at every physics step inside MuJoCo, as a real
+  robot's motor drivers run the joint servo loop; the controller only updates the
+  set-points at the control rate. The command's ``revision`` counter tells the rollout
+  when the set-points changed (a controller mutates one command and bumps it), so an
+  unchanged command costs nothing; or
+* plain torques/forces: a mapping ``{"hip": N m, "knee": N m, "thrust": N}`` (missing
+  names are 0) or an array in actuator order (the drives act as torque motors).
+
+An optional ``phase`` attribute (a short string) is logged.
 This module never imports :mod:`controllers`; the CLI and scripts wire them.
+
+Control rate: the controller is called every ``control_substeps`` physics steps
+(default 8: 250 Hz at the 0.5 ms timestep), and the steps between two calls run in one
+``mj_step(model, data, nstep)`` call. Contact interrupt: in flight, once the foot is
+within about one control period of the ground the rollout steps one physics step at
+a time and calls the controller at the first step whose foot force reaches
+``interrupt_force`` (as a contact switch would interrupt a robot's controller), so
+touchdown is seen within one physics step (0.5 ms), not one control period.
 
 Observations hold what a robot senses: the leg's joint angles and rates (the
 ``<joint>_pos``/``<joint>_vel`` sensors of hip, upper_spring, knee,
@@ -16,14 +34,15 @@ function ``terrain(x)`` when the course is declared known (``None`` when blind).
 Optional Gaussian sensor noise is drawn from ``numpy.random.default_rng(seed)``,
 so the same seed gives a bit-identical log.
 
-Events (simulator side, from contacts and states, not from the controller):
-``touchdown``/``liftoff`` (foot contact with the terrain starts/ends), ``apex``
-(torso vertical velocity crosses zero downward in flight), and the terminal
-ones: ``completed`` (torso past the course end), ``fell`` (hip lower than
+Events (simulator side, from contacts and states, not from the controller), checked
+once per control call: ``touchdown``/``liftoff`` (foot contact with the terrain
+starts/ends; stamped with the time and state where the new contact state was first
+seen), ``apex`` (torso vertical velocity crosses zero downward in flight), and the
+terminal ones: ``completed`` (torso past the course end), ``fell`` (hip lower than
 ``fall_height`` above the ground under it), ``hit_riser`` (any non-foot robot
 geom touches the terrain, or the foot touches a face steeper than
-``riser_normal`` - a riser or a nosing corner), ``diverged`` (NaN/Inf state or a
-MuJoCo warning such as bad qacc) and ``timeout``.
+``riser_normal`` - a riser or a nosing corner), ``diverged`` (a MuJoCo warning such as
+bad qacc or a NaN state, after which MuJoCo resets the state) and ``timeout``.
 """
 
 from __future__ import annotations
@@ -62,6 +81,30 @@ class Controller(Protocol):
     def reset(self, observation: Observation) -> None: ...
 
     def act(self, observation: Observation) -> Mapping[str, float] | np.ndarray: ...
+
+
+class JointCommand:
+    """Set-points for the joint drives, in actuator order (:data:`ACTUATORS`).
+
+    Per actuator: ``force`` feed-forward in the actuator's control units (N m for hip and
+    knee, N for thrust, positive extending the leg), ``target`` the servo set-point in
+    joint coordinates (rad, m), ``kp`` (N m/rad or N/m) and ``kd`` (N m s/rad or N s/m)
+    the servo gains in joint coordinates (0 and 0: a pure force/torque). The drive's
+    output is limited to the actuator's ctrlrange. Mutate the arrays in place and call
+    :meth:`changed` (it bumps ``revision``) whenever a value changes.
+    """
+
+    __slots__ = ("force", "target", "kp", "kd", "revision")
+
+    def __init__(self, n: int = len(ACTUATORS)):
+        self.force = np.zeros(n)
+        self.target = np.zeros(n)
+        self.kp = np.zeros(n)
+        self.kd = np.zeros(n)
+        self.revision = 0
+
+    def changed(self) -> None:
+        self.revision += 1
 
 
 @dataclass
@@ -110,8 +153,11 @@ class RolloutConfig:
     """Rollout settings.
 
     ``max_time`` (s) of simulated time; ``control_substeps`` physics steps per
-    controller call (the controller runs at 1/(timestep*substeps) Hz);
-    ``log_every`` controller calls per log row; ``seed`` for sensor noise;
+    controller call (the controller runs at 1/(timestep*substeps) Hz, 250 Hz by
+    default; the joint servos run at every physics step);
+    ``log_every`` controller calls per log row (125 Hz rows by default);
+    ``interrupt_force`` (N): foot force at which a contact interrupt calls the
+    controller early (0 disables the interrupt); ``seed`` for sensor noise;
     ``noise_angle`` (rad), ``noise_length`` (m), ``noise_rate`` (rad/s or m/s),
     ``noise_force`` (N): standard deviations of the sensor noise;
     ``fall_height`` (m): the hip below this height above the ground ends the run
@@ -123,8 +169,8 @@ class RolloutConfig:
     """
 
     max_time: float = 30.0
-    control_substeps: int = 2
-    log_every: int = 5
+    control_substeps: int = 8
+    log_every: int = 2
     seed: int = 0
     noise_angle: float = 0.0
     noise_length: float = 0.0
@@ -135,6 +181,7 @@ class RolloutConfig:
     touch_threshold: float = 1.0
     debounce: float = 0.004
     end_x: float | None = None
+    interrupt_force: float = 20.0
 
     def __post_init__(self):
         check_real("max_time", self.max_time, lo=0.0, hi=1e5, lo_open=True)
@@ -147,6 +194,7 @@ class RolloutConfig:
         check_real("riser_normal", self.riser_normal, lo=0.0, hi=1.0, lo_open=True)
         check_real("touch_threshold", self.touch_threshold, lo=0.0, hi=1e5)
         check_real("debounce", self.debounce, lo=0.0, hi=1.0)
+        check_real("interrupt_force", self.interrupt_force, lo=0.0, hi=1e5)
         if self.end_x is not None:
             check_real("end_x", self.end_x)
 
@@ -171,7 +219,8 @@ class RolloutResult:
 
     ``status`` in :data:`STATUSES`; ``end_time`` (s) and ``end_x`` (m, torso) where it
     ended; ``message`` says why; ``events`` every :class:`Event` in order;
-    ``wall_time`` (s); ``steps`` physics steps taken; ``log_path`` the CSV if any.
+    ``wall_time`` (s) and ``cpu_time`` (s, this process) of the loop; ``steps`` physics
+    steps taken; ``log_path`` the CSV if any.
     """
 
     status: str
@@ -181,6 +230,7 @@ class RolloutResult:
     message: str
     events: list[Event] = field(default_factory=list)
     wall_time: float = 0.0
+    cpu_time: float = 0.0
     steps: int = 0
     timestep: float = 0.0
     log_path: Path | None = None
@@ -261,13 +311,21 @@ class Plant:
         root = int(m.body_rootid[self.torso])
         robot = m.body_rootid[m.geom_bodyid] == root
         self.robot_geom = robot.copy()
+        self.robot_geom_list = robot.tolist()
         self.foot_geom = np.zeros(m.ngeom, dtype=bool)
         self.foot_geom[m.geom_bodyid == self.foot_body] = True
+        self.foot_geom_list = self.foot_geom.tolist()
         self.qpos_names = _dof_names(m, "qpos")
         self.qvel_names = _dof_names(m, "qvel")
         self.root_x_qpos = int(
             m.jnt_qposadr[_find(m, mujoco.mjtObj.mjOBJ_JOINT, "root_x", "joint")]
         )
+        self.gear = m.actuator_gear[self.act_ids, 0].copy()
+        foot_geoms = np.nonzero(self.foot_geom & ((m.geom_contype | m.geom_conaffinity) > 0))[0]
+        self.foot_radius = float(m.geom_size[foot_geoms[0], 0]) if foot_geoms.size else 0.0
+        collides = (m.geom_contype | m.geom_conaffinity) > 0
+        #: Can any robot geom other than the foot touch the terrain at all?
+        self.nonfoot_collides = bool((robot & ~self.foot_geom & collides).any())
 
 
 def _dof_names(m: mujoco.MjModel, kind: str) -> list[str]:
@@ -300,6 +358,12 @@ def _course_end(course: Any) -> float | None:
     return None
 
 
+def _ground_table(height: Callable[[Any], Any], x_lo: float, x_hi: float, dx: float):
+    """Ground heights sampled every ``dx`` on [x_lo, x_hi] as a list (fast scalar lookups)."""
+    xs = x_lo + dx * np.arange(int(math.ceil((x_hi - x_lo) / dx)) + 1)
+    return np.asarray(height(xs), dtype=float).tolist()
+
+
 def rollout(
     physics: Any,
     controller: Controller,
@@ -316,11 +380,12 @@ def rollout(
 
     ``course`` provides ``height(x)`` (m) and its end (``end_x``/``length``);
     ``known_course`` shows the height function to the controller (else None).
-    ``log_path`` writes the CSV log (time, qpos, qvel, controls, phase, events),
+    ``log_path`` writes the CSV log (time, qpos, qvel, drive forces, phase, events),
     atomically and incrementally, kept whatever ends the run. ``record_qpos``
     keeps every log row's (time, qpos) in ``result.frames`` for rendering.
     ``progress(t)`` is called about 10 times per simulated second. ``fault(m, d)``
-    is called before every physics step (for fault-injection tests).
+    is called before every physics step (for fault-injection tests; the steps then
+    run one at a time).
     """
     cfg = config or RolloutConfig()
     plant = Plant(physics)
@@ -329,43 +394,63 @@ def rollout(
     end_x = cfg.end_x if cfg.end_x is not None else _course_end(course)
     rng = np.random.default_rng(cfg.seed)
     noisy = any((cfg.noise_angle, cfg.noise_length, cfg.noise_rate, cfg.noise_force))
-    pos_sd = np.array([cfg.noise_angle, cfg.noise_length, cfg.noise_angle, cfg.noise_length])
-    vel_sd = np.full(4, cfg.noise_rate)
+    noise_sd = np.array(
+        [cfg.noise_angle, cfg.noise_length, cfg.noise_angle, cfg.noise_length]
+        + [cfg.noise_rate] * 4
+        + [cfg.noise_length] * 2
+        + [cfg.noise_rate] * 2
+        + [cfg.noise_force]
+    )
+    noise_block = 512  # control calls per block of pre-drawn noise
+    noise = np.zeros((0, noise_sd.size))
+    noise_i = noise_block
 
     mujoco.mj_forward(m, d)
     sd = d.sensordata
+    # One gather per call: joint pos (4), joint vel (4), torso x, z, vx, vz, foot force;
+    # the observation's arrays are views into it.
+    adr = np.concatenate(
+        [
+            plant.jpos_adr,
+            plant.jvel_adr,
+            [plant.pos_adr, plant.pos_adr + 2, plant.vel_adr, plant.vel_adr + 2],
+            [plant.touch_adr],
+        ]
+    ).astype(np.intp)
+    raw = np.zeros(adr.size)
     obs = Observation(
         time=float(d.time),
-        joint_pos=np.zeros(4),
-        joint_vel=np.zeros(4),
+        joint_pos=raw[0:4],
+        joint_vel=raw[4:8],
         foot_force=0.0,
-        body_pos=np.zeros(2),
-        body_vel=np.zeros(2),
+        body_pos=raw[8:10],
+        body_vel=raw[10:12],
         terrain=height if known_course else None,
     )
+    touch_adr, vel_adr = plant.touch_adr, plant.vel_adr
+    take = np.take
 
     def sense() -> Observation:
-        obs.time = float(d.time)
-        np.take(sd, plant.jpos_adr, out=obs.joint_pos)
-        np.take(sd, plant.jvel_adr, out=obs.joint_vel)
-        obs.foot_force = float(sd[plant.touch_adr])
-        obs.body_pos[0] = sd[plant.pos_adr]
-        obs.body_pos[1] = sd[plant.pos_adr + 2]
-        obs.body_vel[0] = sd[plant.vel_adr]
-        obs.body_vel[1] = sd[plant.vel_adr + 2]
+        nonlocal noise, noise_i
+        obs.time = d.time
+        take(sd, adr, out=raw)
         if noisy:
-            obs.joint_pos += rng.standard_normal(4) * pos_sd
-            obs.joint_vel += rng.standard_normal(4) * vel_sd
-            obs.body_pos += rng.standard_normal(2) * cfg.noise_length
-            obs.body_vel += rng.standard_normal(2) * cfg.noise_rate
-            obs.foot_force = max(0.0, obs.foot_force + rng.standard_normal() * cfg.noise_force)
+            if noise_i >= noise_block:
+                noise = rng.standard_normal((noise_block, noise_sd.size)) * noise_sd
+                noise_i = 0
+            np.add(raw, noise[noise_i], out=raw)
+            noise_i += 1
+            f = raw[12]
+            obs.foot_force = f if f > 0.0 else 0.0
+        else:
+            obs.foot_force = raw[12]
         return obs
 
     columns = (
         ["time"]
         + [f"qpos_{n}" for n in plant.qpos_names]
         + [f"qvel_{n}" for n in plant.qvel_names]
-        + [f"ctrl_{a}" for a in ACTUATORS]
+        + [f"force_{a}" for a in ACTUATORS]
     )
     row = np.zeros(len(columns))
     nq, nv = m.nq, m.nv
@@ -376,137 +461,231 @@ def rollout(
     events: list[Event] = []
     pending: list[str] = []
     start_x = float(d.qpos[plant.root_x_qpos])
-    warn0 = [int(d.warning[w].number) for w in _WARN_DIVERGE]
+    wnum = d.warning.number
+    wsel = [int(w) for w in _WARN_DIVERGE]
+    warn0 = [int(wnum[w]) for w in wsel]
+    warn0_sum = sum(warn0)
     ctrl = d.ctrl
     act_ids = plant.act_ids
+    act_list = act_ids.tolist()
     act_index = plant.act_index
-    robot_geom, foot_geom = plant.robot_geom, plant.foot_geom
+    gear = plant.gear.tolist()
+    gainprm, biasprm = m.actuator_gainprm, m.actuator_biasprm
+    saved_gain = gainprm[act_ids].copy()
+    saved_bias = biasprm[act_ids].copy()
     foot_xpos = d.xpos[plant.foot_body]
     torso_xpos = d.xpos[plant.torso]
+    qpos, qvel = d.qpos, d.qvel
+    rx = plant.root_x_qpos
+    robot_geom_list, foot_geom_list = plant.robot_geom_list, plant.foot_geom_list
+    nonfoot_collides = plant.nonfoot_collides
+    riser_normal = cfg.riser_normal
+    foot_r = plant.foot_radius
 
-    def event(kind: str) -> None:
-        ev = Event(
+    # Ground heights for the fall check and the contact interrupt (5 mm samples).
+    x_lo = start_x - 20.0
+    x_hi = (end_x if end_x is not None else start_x + 500.0) + 20.0
+    gdx = 0.005
+    ground_tab = _ground_table(height, x_lo, x_hi, gdx)
+    g_last = len(ground_tab) - 1
+    g_inv = 1.0 / gdx
+
+    def ground_at(x: float) -> float:
+        i = int((x - x_lo) * g_inv + 0.5)
+        return ground_tab[0 if i < 0 else (g_last if i > g_last else i)]
+
+    def motor_mode() -> None:
+        for a in act_list:
+            gainprm[a, 0] = 1.0
+            biasprm[a, 0:3] = 0.0
+
+    def apply_command(c: JointCommand) -> None:
+        f, tg, kp, kd = c.force.tolist(), c.target.tolist(), c.kp.tolist(), c.kd.tolist()
+        for i, a in enumerate(act_list):
+            g = gear[i]
+            g2 = g * g
+            gainprm[a, 0] = kp[i] / g2
+            b = biasprm[a]
+            b[0] = f[i]
+            b[1] = -kp[i] / g2
+            b[2] = -kd[i] / g2
+            ctrl[a] = g * tg[i]
+
+    def snapshot(kind: str) -> Event:
+        return Event(
             kind,
             float(d.time),
             float(torso_xpos[0]),
             float(torso_xpos[2]),
             float(foot_xpos[0]),
-            float(sd[plant.vel_adr]),
-            float(sd[plant.vel_adr + 2]),
+            float(sd[vel_adr]),
+            float(sd[vel_adr + 2]),
         )
+
+    def event(ev: Event) -> None:
         events.append(ev)
-        pending.append(kind)
+        pending.append(ev.kind)
 
     def log_row(phase: str) -> None:
         row[0] = d.time
-        row[1 : 1 + nq] = d.qpos
-        row[1 + nq : 1 + nq + nv] = d.qvel
-        row[1 + nq + nv :] = ctrl[act_ids]
+        row[1 : 1 + nq] = qpos
+        row[1 + nq : 1 + nq + nv] = qvel
+        row[1 + nq + nv :] = d.actuator_force[act_ids]
         if writer is not None:
             writer.write(row, phase, ";".join(pending))
         if record_qpos:
             frames_t.append(float(d.time))
-            frames_q.append(d.qpos.copy())
+            frames_q.append(qpos.copy())
         pending.clear()
 
-    in_contact = sd[plant.touch_adr] > cfg.touch_threshold
+    thr = cfg.touch_threshold
+    irq = cfg.interrupt_force
+    k = cfg.control_substeps
+    dt = float(m.opt.timestep)
+    tick = k * dt
+    in_contact = sd[touch_adr] > thr
     change_since: float | None = None
-    vz_prev = float(sd[plant.vel_adr + 2])
+    change_event: Event | None = None
+    debounce = cfg.debounce
+    fall_height = cfg.fall_height
+    vz_prev = float(sd[vel_adr + 2])
     status, message = "timeout", f"max_time {cfg.max_time:g} s reached"
     steps = 0
     calls = 0
+    log_every = cfg.log_every
+    last_rev = None
     diverged_at: tuple[float, float] | None = None
     next_progress = 0.0
     t_end = float(d.time) + cfg.max_time
+    end = math.inf if end_x is None else end_x
+    step = mujoco.mj_step
+    phase_of = getattr
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     try:
+        motor_mode()
         controller.reset(sense())
         while True:
             u = controller.act(sense())
-            if isinstance(u, Mapping):
+            if type(u) is JointCommand:
+                if u.revision != last_rev:
+                    apply_command(u)
+                    last_rev = u.revision
+            elif isinstance(u, Mapping):
+                if last_rev is not None:
+                    motor_mode()
+                    last_rev = None
                 ctrl[:] = 0.0
-                for k, v in u.items():
+                for key, v in u.items():
                     try:
-                        ctrl[act_index[k]] = v
+                        ctrl[act_index[key]] = v
                     except KeyError:
                         raise InputError(
-                            f"controller returned unknown actuator {k!r}; "
+                            f"controller returned unknown actuator {key!r}; "
                             f"allowed: {', '.join(ACTUATORS)}."
                         ) from None
             else:
+                if last_rev is not None:
+                    motor_mode()
+                    last_rev = None
                 ctrl[act_ids] = u
-            if calls % cfg.log_every == 0:
-                log_row(getattr(controller, "phase", ""))
+            if calls % log_every == 0:
+                log_row(phase_of(controller, "phase", ""))
             calls += 1
-            t_before = float(d.time)
-            x_before = float(d.qpos[plant.root_x_qpos])
-            for _ in range(cfg.control_substeps):
-                if fault is not None:
+            t_before = d.time
+            x_before = qpos[rx]
+
+            # --- physics steps until the next control call ---------------------
+            if fault is not None:
+                for _ in range(k):
                     fault(m, d)
-                mujoco.mj_step(m, d)
-            steps += cfg.control_substeps
+                    step(m, d)
+                    steps += 1
+                    if irq and not in_contact and sd[touch_adr] >= irq:
+                        break
+            else:
+                vz0 = sd[vel_adr + 2]
+                if (
+                    irq
+                    and not in_contact
+                    and vz0 < 0.0
+                    and foot_xpos[2] - foot_r - ground_at(foot_xpos[0]) < 0.01 - 2.0 * vz0 * tick
+                ):
+                    for _ in range(k):  # contact interrupt: watch the foot every step
+                        step(m, d)
+                        steps += 1
+                        if sd[touch_adr] >= irq:
+                            break
+                else:
+                    step(m, d, k)
+                    steps += k
 
             # --- events -------------------------------------------------------
-            if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-                status, message = "diverged", "the state became NaN or Inf"
-                diverged_at = (t_before, x_before)
-                break
-            warn = [int(d.warning[w].number) for w in _WARN_DIVERGE]
-            if warn != warn0:
+            if d.time < t_before or (
+                wnum[wsel[0]] + wnum[wsel[1]] + wnum[wsel[2]] + wnum[wsel[3]] != warn0_sum
+            ):
+                warn = [int(wnum[w]) for w in wsel]
                 which = [
                     mujoco.mjtWarning(w).name
                     for w, a, b in zip(_WARN_DIVERGE, warn, warn0, strict=True)
                     if a != b
                 ]
-                status, message = "diverged", f"MuJoCo warned {', '.join(which)}"
-                diverged_at = (t_before, x_before)  # MuJoCo reset the state after the warning
+                status = "diverged"
+                message = f"MuJoCo warned {', '.join(which) or 'and reset the state'}"
+                if fault is not None and not which:
+                    message = "the state became NaN or Inf"
+                diverged_at = (float(t_before), float(x_before))  # MuJoCo reset the state
                 break
-            touch = sd[plant.touch_adr] > cfg.touch_threshold
-            vz = float(sd[plant.vel_adr + 2])
+            touch = sd[touch_adr] > thr
             if touch != in_contact:  # debounced: the new state must persist
                 if change_since is None:
-                    change_since = float(d.time)
-                if d.time - change_since >= cfg.debounce:
+                    change_since = d.time
+                    change_event = snapshot("touchdown" if touch else "liftoff")
+                if d.time - change_since >= debounce:
                     in_contact = touch
-                    event("touchdown" if touch else "liftoff")
+                    event(change_event)
                     change_since = None
             else:
                 change_since = None
+            vz = sd[vel_adr + 2]
             if not in_contact and vz_prev > 0.0 >= vz:
-                event("apex")
+                event(snapshot("apex"))
             vz_prev = vz
-            hit = _riser_hit(d, robot_geom, foot_geom, cfg.riser_normal)
-            if hit:
-                event("hit_riser")
-                status, message = "hit_riser", hit
-                break
-            x = float(torso_xpos[0])
-            ground = float(height(x))
-            if torso_xpos[2] - ground < cfg.fall_height:
-                event("fell")
+            if d.ncon:
+                hit = _riser_hit(d, robot_geom_list, foot_geom_list, riser_normal, nonfoot_collides)
+                if hit:
+                    event(snapshot("hit_riser"))
+                    status, message = "hit_riser", hit
+                    break
+            x = torso_xpos[0]
+            if torso_xpos[2] - ground_at(x) < fall_height:
+                event(snapshot("fell"))
                 status = "fell"
-                message = f"the hip dropped below {cfg.fall_height:g} m above the ground"
+                message = f"the hip dropped below {fall_height:g} m above the ground"
                 break
-            if end_x is not None and x >= end_x:
-                event("completed")
+            if x >= end:
+                event(snapshot("completed"))
                 status, message = "completed", f"reached the course end x = {end_x:g} m"
                 break
             if d.time >= t_end:
-                event("timeout")
+                event(snapshot("timeout"))
                 break
             if progress is not None and d.time >= next_progress:
                 progress(float(d.time))
                 next_progress = float(d.time) + 0.1
         if diverged_at is None:
-            log_row(getattr(controller, "phase", ""))
+            log_row(phase_of(controller, "phase", ""))
         else:
             pending.append("diverged")
             row[0] = diverged_at[0]
             row[1:] = np.nan
             if writer is not None:
-                writer.write(row, getattr(controller, "phase", ""), ";".join(pending))
+                writer.write(row, phase_of(controller, "phase", ""), ";".join(pending))
     finally:
         wall = time.perf_counter() - wall0
+        cpu = time.process_time() - cpu0
+        gainprm[act_ids] = saved_gain
+        biasprm[act_ids] = saved_bias
         if writer is not None:
             writer.close()
     end_t, end_x_ = (
@@ -522,8 +701,9 @@ def rollout(
         message=message,
         events=events,
         wall_time=wall,
+        cpu_time=cpu,
         steps=steps,
-        timestep=float(m.opt.timestep),
+        timestep=dt,
         log_path=Path(log_path) if log_path is not None else None,
     )
     if record_qpos:
@@ -532,26 +712,24 @@ def rollout(
 
 
 def _riser_hit(
-    d: mujoco.MjData, robot_geom: np.ndarray, foot_geom: np.ndarray, riser_normal: float
+    d: mujoco.MjData,
+    robot_geom: list[bool],
+    foot_geom: list[bool],
+    riser_normal: float,
+    nonfoot_collides: bool = True,
 ) -> str:
     """Describe a contact that counts as hitting a riser/nosing, or '' when none."""
     n = d.ncon
     if n == 0:
         return ""
     con = d.contact
-    g = con.geom[:n]
-    r = robot_geom[g]
-    terrain = r[:, 0] != r[:, 1]  # robot against the world (not a self-contact)
-    if not terrain.any():
-        return ""
-    f = foot_geom[g]
-    nonfoot = terrain & ~(f[:, 0] | f[:, 1])
-    if nonfoot.any():
-        return "a leg part other than the foot touched the terrain"
-    nx = np.abs(con.frame[:n, 0])
-    steep = terrain & (nx > riser_normal)
-    if steep.any():
-        return (
-            f"the foot hit a riser or nosing (contact normal |n_x| = {float(nx[steep].max()):.2f})"
-        )
+    geoms = con.geom.tolist()
+    nxs = con.frame[:, 0].tolist()
+    for (g0, g1), nx in zip(geoms, nxs, strict=True):
+        if robot_geom[g0] == robot_geom[g1]:
+            continue  # a self-contact or two world geoms
+        if nonfoot_collides and not (foot_geom[g0] or foot_geom[g1]):
+            return "a leg part other than the foot touched the terrain"
+        if abs(nx) > riser_normal:
+            return f"the foot hit a riser or nosing (contact normal |n_x| = {abs(nx):.2f})"
     return ""

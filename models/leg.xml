@@ -24,7 +24,7 @@
   the running template's k. Each has 60 N s/m of damping (about 10 % of critical
   for the foot and knee modes, about 1 % for the body bouncing on the leg).
 
-  Actuators (all torque/force limited motors):
+  Actuators (torque/force limited drives; torque motors unless servoed, see <actuator>):
     hip     +-300 N m (swings the ~3 kg m^2 leg through ~0.5 rad in ~0.15 s of flight)
     knee    +-200 N m (folds the shank in flight; holds the straight knee against
             its stop in stance, where an axial load needs little torque)
@@ -126,10 +126,21 @@
     </body>
   </worldbody>
 
+  <!--
+    Drives. As written (gainprm 1, biasprm 0) each actuator is a plain torque/force motor:
+    force = ctrl. The bias is affine so the drive electronics can also run a joint servo
+    at the physics rate (as a real robot's motor driver does): a controller that sets
+    gainprm = kp, biasprm = (tau_ff, -kp, -kd) and ctrl = set-point gets
+    force = tau_ff + kp (set-point - q) - kd qdot every step, its velocity term integrated
+    implicitly by implicitfast. forcerange caps the total at the same limits as ctrlrange.
+  -->
   <actuator>
-    <motor name="hip" joint="hip" ctrlrange="-300 300"/>
-    <motor name="knee" joint="knee" ctrlrange="-200 200"/>
-    <motor name="thrust" joint="upper_spring" gear="-1" ctrlrange="-3000 3000"/>
+    <general name="hip" joint="hip" ctrlrange="-300 300" forcerange="-300 300"
+      biastype="affine" gainprm="1" biasprm="0 0 0"/>
+    <general name="knee" joint="knee" ctrlrange="-200 200" forcerange="-200 200"
+      biastype="affine" gainprm="1" biasprm="0 0 0"/>
+    <general name="thrust" joint="upper_spring" gear="-1" ctrlrange="-3000 3000"
+      forcerange="-3000 3000" biastype="affine" gainprm="1" biasprm="0 0 0"/>
   </actuator>
 
   <sensor>
