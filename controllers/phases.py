@@ -38,10 +38,28 @@ from controllers.anchor_template import (
     impact_loss,
     slip_params_for,
 )
+from controllers.running_course import alpha_for_foot
 from leg_sim.sim import JointCommand
+from leg_sim.templates.slip import apex_map_energy
 from leg_sim.validation import check_positive, check_real
 
 PHASES = ("I", "IIa", "IIb", "III")
+#: Footholds on stairs are searched this far (m) ahead of the apex.
+STAIR_REACH = 1.3
+#: The apex after a landing is raised by the rise of the ground this far (m) past the foot.
+NEXT_RISE_SPAN = 0.35
+#: Approaching stairs up, the apex is raised for the first rise this far (m) ahead.
+APPROACH_SPAN = 3.0
+#: Time (s) over which the stance thrust ramps in.
+THRUST_RAMP = 0.015
+#: Thrust work (J) above which a hop updates the fitted thrust efficiency.
+EFFICIENCY_MIN_WORK = 60.0
+#: Apex targets tried on stairs, above the nominal apex plus the next rise (m).
+STAIR_APEX_OPTIONS = (0.0, 0.06)
+#: Stair footholds (best first) whose next hop is also evaluated.
+LOOKAHEAD_CANDIDATES = 15
+#: Largest height change (m) per hop on stairs (the thrust's energy per stance).
+MAX_RISE_PER_HOP = 0.2
 
 
 @dataclass(frozen=True)
@@ -74,8 +92,8 @@ class PhaseGains:
     vertical_tol: float = 0.08
     straight_tol: float = 0.03
     touch_force: float = 10.0
-    nosing_margin: float = 0.08
-    leg_clearance: float = 0.05
+    nosing_margin: float = 0.06
+    leg_clearance: float = 0.08
     fit_gain: float = 0.5
     refractory: float = 0.03
 
@@ -253,6 +271,10 @@ class PhaseController:
         self._td_speed = 0.0
         self._liftoff_time = -math.inf
         self._planned = False
+        self._efficiency = 1.0  #: fitted share of the thrust's work the stance keeps
+        self._work = 0.0
+        self._bottom_time = 0.0
+        self._thrust_full = 0.0
         self._fold = self.gains.fold_angle_level
         self.touchdown_errors: list[float] = []
         self.cmd = JointCommand()
@@ -306,8 +328,14 @@ class PhaseController:
             rate = o.joint_vel[1] + o.joint_vel[3]
             if not self._bottom and self._rate_prev > 0.0 >= rate and c1 + c2 > 0.005:
                 self._bottom = True
-                self._thrust = self._thrust_for(c1)
+                self._bottom_time = float(o.time)
+                self._thrust_full = self._thrust_for(c1)
             self._rate_prev = rate
+            if self._bottom:
+                # Ramp the thrust in over THRUST_RAMP (about the knee mode's period) so the
+                # knee mass between the springs is not set ringing by a force step.
+                ramp = min(1.0, (o.time - self._bottom_time) / THRUST_RAMP)
+                self._thrust = ramp * self._thrust_full
             key = (ph, self._thrust)
         elif ph == "IIa":
             fold = self._fold if self._fold_clear(o) else 0.0
@@ -351,11 +379,15 @@ class PhaseController:
             self._current.phases.append(phase)
 
     def _thrust_for(self, c1_bottom: float) -> float:
+        """Thrust (N) from the bottom of stance to liftoff: its work ``F c1_b`` times the
+        fitted efficiency is the stance energy asked for."""
         lim = self.leg.thrust_force_limit
         e = self._energy
         if c1_bottom < 1e-4:
             return 0.0
-        return float(min(max(e / c1_bottom, -lim), lim))
+        f = float(min(max(e / (self._efficiency * c1_bottom), -lim), lim))
+        self._work = f * c1_bottom
+        return f
 
     def _on_touchdown(self, o) -> None:
         self._enter("I", o.time)
@@ -366,6 +398,7 @@ class PhaseController:
         self._td_speed = v
         self._bottom = False
         self._rate_prev = 0.0
+        self._work = 0.0
         # Energy for this stance: template input plus the expected losses.
         self._energy = (
             self._template_energy
@@ -410,6 +443,16 @@ class PhaseController:
         if prev is not None:
             prev.ballistic_apex = z - self._ground
             prev.ballistic_speed = vx
+            # Efficiency of the thrust's work: the stance's energy error against the work
+            # done, learnt from hops that did real work (stairs up), smoothed.
+            tp = self.template
+            err = tp.energy(prev.ballistic_apex, vx) - tp.energy(
+                prev.predicted_apex, prev.predicted_speed
+            )
+            w = self._work
+            if w > EFFICIENCY_MIN_WORK:
+                eta = min(1.2, max(0.5, (self._efficiency * w + err) / w))
+                self._efficiency += 0.5 * (eta - self._efficiency)
             self.fit.update(
                 prev.ballistic_apex - prev.predicted_apex,
                 prev.ballistic_speed - prev.predicted_speed,
@@ -433,18 +476,24 @@ class PhaseController:
         g = self.gains
         base = self._ground
         terrain = self._terrain
+        if terrain is not None and self._edges_near(x - 0.3, x + STAIR_REACH + 0.5):
+            rec = self._plan_stairs(x, y, v, o)
+            if rec is not None:
+                return rec
+        approach = self._approach_rise(x) if terrain is not None else 0.0
         best = None
         trials = [(0.0, 0.0)]
         if terrain is not None and self._edges.size:
             trials += [(-0.2, 0.0), (0.2, 0.0), (-0.4, 0.05), (0.4, 0.0)]
         # Apex-to-apex distance of the last hop (or one stride at the target speed).
         stride = self._stride if self._stride is not None else max(0.3, 0.5 * g.target_speed)
+        v_here = self._stair_speed(x) if terrain is not None else g.target_speed
         for dv, dy in trials:
-            vt = max(0.05, g.target_speed + dv)
+            vt = max(0.05, v_here + dv)
             h = 0.0
             lift = 0.0
             for _ in range(4):  # landing height at the predicted foothold (fixed point)
-                yt = g.target_apex + dy + lift
+                yt = g.target_apex + dy + max(lift, approach)
                 res = self._solve(y, v, h, yt, vt)
                 fx = x + res.foot_x if math.isfinite(res.foot_x) else x
                 if terrain is None:
@@ -494,6 +543,207 @@ class PhaseController:
             feasible=feasible,
             message=message,
             predicted_foothold_x=fx,
+        )
+
+    def _stair_speed(self, x: float) -> float:
+        """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
+        hop covers a whole number of treads: as many as keep the height change per hop
+        within MAX_RISE_PER_HOP (what the thrust powers, or removes, in one stance)."""
+        g = self.gains
+        e = self._edges
+        if not e.size:
+            return g.target_speed
+        near = np.nonzero((e > x - 0.5) & (e < x + APPROACH_SPAN))[0]
+        if not near.size:
+            return g.target_speed
+        i = int(near[0])
+        t = self._terrain
+        rise = abs(float(t(e[i] + 0.01)) - float(t(e[i] - 0.01)))
+        tread = float(e[i + 1] - e[i]) if i + 1 < e.size else math.inf
+        if not math.isfinite(tread) or tread > 1.5:
+            return g.target_speed
+        n = max(1, int(MAX_RISE_PER_HOP / max(rise, 1e-3)))
+        apex = g.target_apex + rise
+        flight = 2.0 * math.sqrt(2.0 * max(0.01, apex - self.leg.l0) / self.leg.gravity)
+        stance = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
+        return min(g.target_speed, n * tread / (flight + stance))
+
+    def _approach_rise(self, x: float) -> float:
+        """Rise (m) of the first stair edge within APPROACH_SPAN ahead of ``x`` when it goes
+        up (else 0): approaching stairs up, the apex is built up over the run-up (the
+        thrust adds only so much energy per stance) to the nominal apex plus that rise."""
+        e = self._edges
+        if not e.size:
+            return 0.0
+        ahead = e[(e > x) & (e < x + APPROACH_SPAN)]
+        if not ahead.size:
+            return 0.0
+        t = self._terrain
+        e0 = float(ahead[0])
+        return max(0.0, float(t(e0 + 0.01)) - float(t(e0 - 0.01)))
+
+    def _edges_near(self, lo: float, hi: float) -> bool:
+        e = self._edges
+        return bool(e.size and np.any((e > lo) & (e < hi)))
+
+    def _stance_energy_limit(self, bottom_length: float) -> float:
+        """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
+        (m) at maximum compression: the force limit times the upper spring's share of the
+        compression (the thrust acts on it from the bottom to liftoff)."""
+        lp = self.leg
+        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
+        return lp.thrust_force_limit * c1_b * self._efficiency
+
+    def _energy_for_apex(self, y, v, alpha, h, target):
+        """Stance energy (J) that brings the next apex to ``target`` (m above the landing
+        ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
+        (the next apex grows almost linearly with the energy). Returns (energy, result) or
+        None."""
+        tp = self.template
+        mg = tp.mass * tp.gravity
+        e0 = tp.energy(h + target, v) - tp.energy(y, v)  # first guess: all energy to height
+        r0 = apex_map_energy(tp, y, v, alpha, h, e0)
+        if not r0.ok:
+            return None
+        e1 = e0 + mg * (target - r0.apex_height) * 1.5
+        r1 = apex_map_energy(tp, y, v, alpha, h, e1)
+        for _ in range(6):
+            if not r1.ok:
+                return None
+            if abs(r1.apex_height - target) < 2e-4:
+                return e1, r1
+            dy = r1.apex_height - r0.apex_height
+            if dy == 0.0:
+                return None
+            e2 = e1 + (target - r1.apex_height) * (e1 - e0) / dy
+            e0, r0 = e1, r1
+            e1 = e2
+            r1 = apex_map_energy(tp, y, v, alpha, h, e1)
+        return (e1, r1) if r1.ok and abs(r1.apex_height - target) < 2e-3 else None
+
+    def _energy_estimate_ok(self, y, v, a, h, yt) -> bool:
+        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
+        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
+        against the thrust limit times the upper spring's share of the compression a
+        vertical landing would reach."""
+        tp = self.template
+        need = tp.mass * tp.gravity * (h + yt - y)
+        drop = max(0.0, y - h - tp.rest_length * math.sin(a))
+        u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
+        st = tp.mass * tp.gravity / tp.stiffness
+        comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
+        return abs(need) <= 0.9 * self._stance_energy_limit(tp.rest_length - comp)
+
+    def _stair_candidates(self, x, y, v, base, fine: bool):
+        """Footholds on level treads ahead (a margin off every edge), each with the touchdown
+        angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
+        after it (the nominal apex plus the rise just ahead: room to clear it). A
+        generator of (foot x, alpha, relative ground, level, apex target, edge distance)."""
+        g = self.gains
+        t = self._terrain
+        tp = self.template
+        xs = np.arange(x + 0.02, x + STAIR_REACH, 0.005)
+        hs = np.asarray(t(xs), dtype=float)
+        cut = np.nonzero(np.abs(np.diff(hs)) > 1e-6)[0]
+        starts = np.concatenate(([0], cut + 1))
+        ends = np.concatenate((cut, [xs.size - 1]))
+        step = 0.01 if fine else 0.03
+        e = self._edges
+        for a_i, b_i in zip(starts, ends, strict=True):
+            lvl = float(hs[a_i])
+            lo = xs[a_i] + (g.nosing_margin if a_i > 0 else 0.0)
+            hi = xs[b_i] - (g.nosing_margin if b_i < xs.size - 1 else 0.0)
+            if hi < lo:
+                continue
+            h = lvl - base
+            for xf in np.arange(lo, hi + 1e-9, step):
+                xf = float(xf)
+                a = alpha_for_foot(tp, y, v, h, xf - x)
+                if not (math.isfinite(a) and 1.13 < a < 1.55):
+                    continue
+                ahead = np.asarray(t(np.linspace(xf, xf + NEXT_RISE_SPAN, 8)), dtype=float)
+                rise = max(0.0, float(ahead.max()) - lvl, self._approach_rise(xf))
+                if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
+                    continue
+                dist = float(np.min(np.abs(e - xf))) if e.size else 1.0
+                for dy in STAIR_APEX_OPTIONS:
+                    yt = g.target_apex + rise + dy
+                    if self._energy_estimate_ok(y, v, a, h, yt):
+                        yield (xf, a, h, lvl, yt, dist)
+
+    def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8):
+        """The candidates of :meth:`_stair_candidates` the thrust can power, with their
+        stance energy and template step: (score, foot x, alpha, relative ground, level,
+        apex target, energy, ApexResult); lower scores are better (next speed near the
+        target, foothold away from the edges, energy well within the thrust's reach).
+        ``energy_share``: the fraction of the thrust's estimated stance energy a plan may
+        use."""
+        vt = self._stair_speed(x)
+        for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine):
+            sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
+            if sol is None:
+                continue
+            e, r = sol
+            drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
+            v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
+            need = e + impact_loss(self.leg, v_td)
+            lim = self._stance_energy_limit(r.bottom_length)
+            if abs(need) > energy_share * lim:
+                continue
+            score = (
+                abs(r.speed + self.fit.speed - vt)
+                + 3.0 * max(0.0, 0.1 - dist)
+                + 0.5 * max(0.0, abs(need) / lim - 0.5)
+            )
+            yield (score, xf, a, h, lvl, yt, e, r)
+
+    def _plan_stairs(self, x: float, y: float, v: float, o) -> HopRecord | None:
+        """Foothold-first planning on stairs: every safe foothold on a tread fixes the
+        touchdown angle; the stance energy then sets the next apex height (the nominal apex
+        plus room for the next rise) and the next speed is what remains. The foothold whose
+        next speed is nearest the target (and which stays off the edges), among those the
+        thrust can power and from whose next apex another safe foothold exists, is taken."""
+        base = self._ground
+        scored = list(self._stair_options(x, y, v, base, fine=True))
+        if not scored:  # nothing within the thrust's comfortable range: use all it has
+            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=1.1))
+        if not scored:
+            return None
+        scored.sort(key=lambda c: c[0])
+        # Two-hop cost: this hop's score plus the best score of the hop after it (from the
+        # predicted next apex), so the strides line up with the treads a hop ahead.
+        pick, best = scored[0], math.inf
+        for c in scored[:LOOKAHEAD_CANDIDATES]:
+            r = c[7]
+            nxt = self._stair_options(
+                x + r.next_apex_x,
+                r.apex_height + self.fit.height,
+                max(0.0, r.speed + self.fit.speed),
+                c[4],
+                fine=False,
+            )
+            total = c[0] + min((n[0] for n in nxt), default=math.inf)
+            if total < best:
+                pick, best = c, total
+        _, xf, a, h, lvl, yt, e, r = pick
+        return HopRecord(
+            apex_time=float(o.time),
+            apex_x=x,
+            apex_height=y,
+            speed=v,
+            ground=base,
+            landing_ground=lvl,
+            target_apex=yt,
+            target_speed=float(r.speed + self.fit.speed),
+            alpha=float(a),
+            energy_input=float(e),
+            predicted_apex=float(r.apex_height),
+            predicted_speed=float(r.speed),
+            fitted_apex=float(r.apex_height) + self.fit.height,
+            fitted_speed=float(r.speed) + self.fit.speed,
+            feasible=True,
+            message="ok (stairs: foothold first)",
+            predicted_foothold_x=xf,
         )
 
     def _safe_alpha(self, x, y, v, base, alpha0, span=0.175, step=0.0044):
