@@ -56,6 +56,9 @@ THRUST_RAMP = 0.015
 EFFICIENCY_MIN_WORK = 60.0
 #: Apex targets tried on stairs, above the nominal apex plus the next rise (m).
 STAIR_APEX_OPTIONS = (0.0, 0.06)
+#: The same on the way up: a higher apex lands harder, and the deeper compression lets
+#: the thrust add the energy of a whole rise in one stance.
+STAIR_APEX_UP = (0.06, 0.12)
 #: Stair footholds (best first) whose next hop is also evaluated.
 LOOKAHEAD_CANDIDATES = 15
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
@@ -666,7 +669,7 @@ class PhaseController:
                 if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
                     continue
                 dist = float(np.min(np.abs(e - xf))) if e.size else 1.0
-                for dy in STAIR_APEX_OPTIONS:
+                for dy in STAIR_APEX_UP if rise > 0.0 else STAIR_APEX_OPTIONS:
                     yt = g.target_apex + rise + dy
                     if self._energy_estimate_ok(y, v, a, h, yt):
                         yield (xf, a, h, lvl, yt, dist)

@@ -8,23 +8,19 @@ blind. Usage: ``python scripts/hop_courses.py --out out/hop_courses [--video]``.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 
 def cases():
-    from _courses import Rough, Stairs
-
-    from leg_sim.terrain import Course, Flat
+    """(name, course, speed m/s, blind) of every case: the built-in course files."""
+    from leg_sim.terrain import Course, Flat, load_course
 
     for v in (1.0, 2.0, 3.0):
         yield f"flat_{v:g}", Course([Flat(length=1.0 + 30 * 0.55 * v)], name="flat"), v, False
-    yield "stairs_10_50", Stairs(0.10, 0.5, 10, 10), 1.0, False
-    yield "stairs_human", Stairs(0.17, 0.28, 8, 8), 0.6, False
-    yield "rough_known", Rough(10.0, 0.03, 0.5), 1.0, False
-    yield "rough_blind", Rough(10.0, 0.03, 0.5), 1.0, True
+    yield "default_stairs_10_50", load_course("default"), 1.0, False
+    yield "stairs_human", load_course("stairs_human"), 1.0, False
+    yield "rough_known", load_course("rough"), 1.0, False
+    yield "rough_blind", load_course("rough"), 1.0, True
 
 
 def main(argv=None) -> list[dict]:
@@ -47,10 +43,13 @@ def main(argv=None) -> list[dict]:
             render_run(run, out / f"{name}.mp4", fps=30.0, width=640, height=480, quiet=True)
         rows.append(s)
         ta = s["template_anchor"]
+        fh, fv = ta["fitted_height"], ta["fitted_speed"]
         print(
             f"{name}: {s['status']} {s['distance']:.1f} m {s['hops']} hops, apex rms "
-            f"{s['apex_error_rms']}, td err max {s['touchdown_angle_error_max_deg']} deg, "
-            f"fitted h/v max {ta['fitted_height']['max_abs']}/{ta['fitted_speed']['max_abs']}"
+            f"{_f(s['apex_error_rms'])} m, td err max {_f(s['touchdown_angle_error_max_deg'])} "
+            f"deg, template-anchor next apex |err| median/p95/max height "
+            f"{_f(fh['median_abs'])}/{_f(fh['p95_abs'])}/{_f(fh['max_abs'])} m, speed "
+            f"{_f(fv['median_abs'])}/{_f(fv['p95_abs'])}/{_f(fv['max_abs'])} m/s"
         )
     write_json(out / "results.json", to_jsonable(rows))
     keys = [
@@ -66,6 +65,10 @@ def main(argv=None) -> list[dict]:
     ]
     write_csv(out / "results.csv", keys, [[r[k] for k in keys] for r in rows])
     return rows
+
+
+def _f(v) -> str:
+    return "n/a" if v is None else f"{v:.4f}"
 
 
 if __name__ == "__main__":

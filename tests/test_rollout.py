@@ -1,4 +1,5 @@
-"""Closed-loop rollouts of the jointed leg: courses completed, apex held, faults reported."""
+"""Closed-loop rollouts of the jointed leg on real courses (``leg_sim.terrain.Course``, the
+built-in TOML files users run): courses completed, apex held, faults reported."""
 
 from __future__ import annotations
 
@@ -6,33 +7,48 @@ import math
 
 import numpy as np
 import pytest
-from _courses import Rough, Stairs, Wall
 
 from leg_sim.commands.hop import hop
 from leg_sim.log import read_log
 from leg_sim.templates.slip import SlipParams  # noqa: F401  (warm the numba cache early)
+from leg_sim.terrain import Course, Flat
 
 
-def test_stairs_10cm_up_and_down_reach_the_end():
-    run = hop(Stairs(0.10, 0.5, 10, 10), speed=1.0)
-    s = run.summary
+def _course(*segments: dict) -> Course:
+    return Course.from_dict({"name": "test", "segment": list(segments)})
+
+
+@pytest.fixture(scope="module")
+def default_run():
+    """The built-in default course: 10 steps of 10 cm / 0.5 m up, a landing, 10 down."""
+    return hop("default", speed=1.0)
+
+
+def test_default_course_stairs_up_and_down_reach_the_end(default_run):
+    s = default_run.summary
     assert s["status"] == "completed", s["message"]
     assert s["max_step_climbed"] >= 0.1 - 1e-9
     assert s["max_step_descended"] >= 0.1 - 1e-9
+    kinds = {e.kind for e in default_run.result.events}
+    assert "hit_riser" not in kinds and "fell" not in kinds
+
+
+def test_default_course_touchdown_angle_tracked_within_1_degree(default_run):
+    assert default_run.summary["touchdown_angle_error_max_deg"] < 1.0
 
 
 @pytest.mark.xfail(
-    reason="17 cm / 28 cm stairs: footholds too tight for the current planner", strict=False
+    reason="17 cm / 28 cm stairs: the 3 kN thrust adds about one rise of energy per stance; "
+    "the climb stalls near the top",
+    strict=False,
 )
 def test_human_stairs_reach_the_end():
-    run = hop(Stairs(0.17, 0.28, 8, 8), speed=0.6)
+    run = hop("stairs_human", speed=1.0)
     assert run.summary["status"] == "completed", run.summary["message"]
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0, 3.0])
 def test_flat_ground_holds_the_apex_within_2cm_for_30_hops(speed):
-    from leg_sim.terrain import Course, Flat
-
     course = Course([Flat(length=1.0 + 30 * 0.55 * max(speed, 1.0))], name="flat")
     run = hop(course, speed=speed, max_time=30 * 0.56 + 0.3)
     hops = [h for h in run.controller.hops if math.isfinite(h.measured_apex)]
@@ -43,12 +59,15 @@ def test_flat_ground_holds_the_apex_within_2cm_for_30_hops(speed):
 
 @pytest.mark.parametrize("blind", [False, True])
 def test_rough_ground_known_and_blind(blind):
-    run = hop(Rough(length=10.0, amplitude=0.03, wavelength=0.5), speed=1.0, blind=blind)
-    assert run.summary["status"] == "completed", run.summary["message"]
+    """The built-in rough course: 10 m of 3 cm amplitude, 0.5 m wavelength."""
+    run = hop("rough", speed=1.0, blind=blind)
+    s = run.summary
+    assert s["status"] == "completed", s["message"]
+    assert s["touchdown_angle_error_max_deg"] < 1.0
 
 
 def test_same_seed_gives_identical_logs_and_another_seed_does_not(tmp_path):
-    c = Rough(length=2.0)
+    c = _course({"kind": "rough", "length": 2.0, "amplitude": 0.03, "wavelength": 0.5, "seed": 7})
     a, b, other = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "c.csv"
     hop(c, speed=1.0, seed=3, max_time=2.0, log_path=a)
     hop(c, speed=1.0, seed=3, max_time=2.0, log_path=b)
@@ -64,7 +83,12 @@ def test_injected_nan_ends_as_diverged_and_keeps_the_log(tmp_path):
         if d.time > 0.5:
             d.qvel[2] = np.nan
 
-    run = hop(Stairs(0.1, 0.5, 2, 2), speed=1.0, max_time=5.0, log_path=log, fault=fault)
+    stairs = _course(
+        {"kind": "flat", "length": 2.0},
+        {"kind": "stairs", "rise": 0.1, "tread": 0.5, "count": 2},
+        {"kind": "stairs", "rise": -0.1, "tread": 0.5, "count": 2},
+    )
+    run = hop(stairs, speed=1.0, max_time=5.0, log_path=log, fault=fault)
     assert run.summary["status"] == "diverged"
     assert run.summary["end_time"] == pytest.approx(0.5, abs=0.01)
     data = read_log(log)
@@ -72,10 +96,15 @@ def test_injected_nan_ends_as_diverged_and_keeps_the_log(tmp_path):
     assert not list(tmp_path.glob(".nan.csv.*"))
 
 
-def test_a_wall_ends_the_run_as_hit_riser_with_position(tmp_path):
+def test_an_unseen_wall_ends_the_run_as_hit_riser_with_position(tmp_path):
+    """Blind, the leg does not know of a 0.6 m step at x = 1.5 m and runs into it."""
     log = tmp_path / "wall.csv"
-    run = hop(Wall(x=1.5), speed=1.0, max_time=6.0, log_path=log, blind=True)
+    wall = _course(
+        {"kind": "flat", "length": 1.5},
+        {"kind": "stairs", "rise": 0.6, "tread": 3.0, "count": 1},
+    )
+    run = hop(wall, speed=1.0, max_time=6.0, log_path=log, blind=True)
     s = run.summary
     assert s["status"] == "hit_riser"
-    assert 0.8 < s["end_x"] < 1.7  # stopped at the wall (1.5 .. 1.7 m)
+    assert 0.8 < s["end_x"] < 1.7  # stopped at the wall
     assert log.exists() and "hit_riser" in log.read_text()

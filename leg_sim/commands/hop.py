@@ -161,13 +161,21 @@ def _edges(course):
 def _stats(err) -> dict:
     e = np.asarray([v for v in err if math.isfinite(v)], dtype=float)
     if e.size == 0:
-        return {"n": 0, "rms": None, "max_abs": None, "p95_abs": None, "mean": None}
+        return {
+            "n": 0,
+            "rms": None,
+            "max_abs": None,
+            "p95_abs": None,
+            "median_abs": None,
+            "mean": None,
+        }
     a = np.abs(e)
     return {
         "n": int(e.size),
         "rms": float(np.sqrt(np.mean(e**2))),
         "max_abs": float(a.max()),
         "p95_abs": float(np.percentile(a, 95)),
+        "median_abs": float(np.median(a)),
         "mean": float(e.mean()),
     }
 
