@@ -54,13 +54,16 @@ APPROACH_SPAN = 3.0
 THRUST_RAMP = 0.015
 #: Thrust work (J) above which a hop updates the fitted thrust efficiency.
 EFFICIENCY_MIN_WORK = 60.0
-#: Apex targets tried on stairs, above the nominal apex plus the next rise (m).
-STAIR_APEX_OPTIONS = (0.0, 0.06)
+#: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
+#: remove only part of a rise's energy, so the apex may grow on the way down.
+STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
 #: The same on the way up: a higher apex lands harder, and the deeper compression lets
 #: the thrust add the energy of a whole rise in one stance.
-STAIR_APEX_UP = (0.06, 0.12)
+STAIR_APEX_UP = (0.06, 0.12, 0.2)
 #: Stair footholds (best first) whose next hop is also evaluated.
 LOOKAHEAD_CANDIDATES = 15
+#: Extra apex height (m) built up before stairs up: an energy reserve for the climb.
+APPROACH_RESERVE = 0.2
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
 MAX_RISE_PER_HOP = 0.2
 
@@ -235,10 +238,16 @@ class PhaseController:
         return fz > top + self.gains.leg_clearance
 
     def _fold_for(self, x: float) -> float:
-        """Knee fold for this flight: the full fold only with stair edges within 2 m ahead."""
+        """Knee fold for this flight (liftoff at hip ``x``): the full fold with a rise up to
+        1 m ahead or a stair edge within 0.3 m, the small level fold elsewhere."""
         e = self._edges
-        if e.size and np.any((e > x - 0.5) & (e < x + 2.0)):
-            return self.gains.fold_angle
+        if e.size:
+            if np.any(np.abs(e - x) < 0.3):
+                return self.gains.fold_angle
+            t = self._terrain
+            for ex in e[(e >= x) & (e < x + 1.0)]:
+                if float(t(ex + 0.01)) > float(t(ex - 0.01)):
+                    return self.gains.fold_angle
         return self.gains.fold_angle_level
 
     def _find_edges(self, terrain) -> np.ndarray:
@@ -388,9 +397,18 @@ class PhaseController:
         e = self._energy
         if c1_bottom < 1e-4:
             return 0.0
-        f = float(min(max(e / (self._efficiency * c1_bottom), -lim), lim))
-        self._work = f * c1_bottom
-        return f
+        if e >= 0.0:
+            f = float(min(e / (self._efficiency * c1_bottom), lim))
+            self._work = f * c1_bottom
+            return f
+        # Removing energy: a pull F holds the upper spring at F / k1 at liftoff, so its
+        # work is -F (c1_b - F / k1): the smaller root, at most k1 c1_b^2 / 4.
+        kc = self.leg.k1 * c1_bottom
+        disc = kc * kc - 4.0 * self.leg.k1 * (-e)
+        f = 0.5 * (kc - math.sqrt(disc)) if disc > 0.0 else 0.5 * kc
+        f = min(f, lim)
+        self._work = -f * (c1_bottom - f / self.leg.k1)
+        return -float(f)
 
     def _on_touchdown(self, o) -> None:
         self._enter("I", o.time)
@@ -583,7 +601,8 @@ class PhaseController:
             return 0.0
         t = self._terrain
         e0 = float(ahead[0])
-        return max(0.0, float(t(e0 + 0.01)) - float(t(e0 - 0.01)))
+        rise = max(0.0, float(t(e0 + 0.01)) - float(t(e0 - 0.01)))
+        return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
 
     def _edges_near(self, lo: float, hi: float) -> bool:
         e = self._edges
@@ -596,6 +615,13 @@ class PhaseController:
         lp = self.leg
         c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
         return lp.thrust_force_limit * c1_b * self._efficiency
+
+    def _stance_removal_limit(self, bottom_length: float) -> float:
+        """Largest stance energy (J) a pull of the thrust can remove (see _thrust_for):
+        k1 c1_b^2 / 4, c1_b the upper spring's share of the compression."""
+        lp = self.leg
+        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
+        return 0.25 * lp.k1 * c1_b * c1_b
 
     def _energy_for_apex(self, y, v, alpha, h, target):
         """Stance energy (J) that brings the next apex to ``target`` (m above the landing
@@ -635,7 +661,12 @@ class PhaseController:
         u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
         st = tp.mass * tp.gravity / tp.stiffness
         comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
-        return abs(need) <= 0.9 * self._stance_energy_limit(tp.rest_length - comp)
+        lb = tp.rest_length - comp
+        v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
+        need += impact_loss(self.leg, v_td) + damping_loss(self.leg, tp, v_td, a)
+        if need >= 0.0:
+            return need <= 0.9 * self._stance_energy_limit(lb)
+        return -need <= 1.1 * self._stance_removal_limit(lb)
 
     def _stair_candidates(self, x, y, v, base, fine: bool):
         """Footholds on level treads ahead (a margin off every edge), each with the touchdown
@@ -669,7 +700,9 @@ class PhaseController:
                 if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
                     continue
                 dist = float(np.min(np.abs(e - xf))) if e.size else 1.0
-                for dy in STAIR_APEX_UP if rise > 0.0 else STAIR_APEX_OPTIONS:
+                down = float(t(xf - 0.3)) > lvl + 1e-6  # just stepped down a riser
+                opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
+                for dy in opts:
                     yt = g.target_apex + rise + dy
                     if self._energy_estimate_ok(y, v, a, h, yt):
                         yield (xf, a, h, lvl, yt, dist)
@@ -689,14 +722,19 @@ class PhaseController:
             e, r = sol
             drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
             v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
-            need = e + impact_loss(self.leg, v_td)
-            lim = self._stance_energy_limit(r.bottom_length)
+            need = e + impact_loss(self.leg, v_td) + damping_loss(self.leg, self.template, v_td, a)
+            if need >= 0.0:
+                lim = self._stance_energy_limit(r.bottom_length)
+            else:
+                lim = self._stance_removal_limit(r.bottom_length)
             if abs(need) > energy_share * lim:
                 continue
             score = (
                 abs(r.speed + self.fit.speed - vt)
                 + 3.0 * max(0.0, 0.1 - dist)
-                + 0.5 * max(0.0, abs(need) / lim - 0.5)
+                + 0.5 * max(0.0, abs(need) / max(lim, 1e-9) - 0.5)
+                + 0.3 * max(0.0, yt - self.gains.target_apex)
+                + 1.0 * max(0.0, abs(r.speed + self.fit.speed - v) - 0.15)
             )
             yield (score, xf, a, h, lvl, yt, e, r)
 
@@ -710,6 +748,8 @@ class PhaseController:
         scored = list(self._stair_options(x, y, v, base, fine=True))
         if not scored:  # nothing within the thrust's comfortable range: use all it has
             scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=1.1))
+        if not scored:  # a safe foothold still beats a fall: the apex will fall short
+            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=math.inf))
         if not scored:
             return None
         scored.sort(key=lambda c: c[0])
