@@ -210,6 +210,22 @@ def _locate(kind, X, Y, U, V, dt, L, w2, g, f0, f1):
 
 
 @njit(cache=True)
+def rest_length_step(l_b, L0, d, energy_mode, dE, k):
+    """Rest-length step (m) applied at maximum compression (leg length ``l_b``, m).
+
+    ``energy_mode``: the step that adds ``dE`` J; otherwise ``d`` as given. Clipped so
+    the new rest length is at least ``l_b``: the foot cannot pull on the ground.
+    """
+    if energy_mode:
+        c0 = L0 - l_b
+        disc = c0 * c0 + 2.0 * dE / k
+        dd = l_b - L0 + math.sqrt(disc) if disc > 0.0 else l_b - L0
+    else:
+        dd = d
+    return l_b - L0 if L0 + dd < l_b else dd
+
+
+@njit(cache=True)
 def stance_accurate(X, Y, U, V, L0, d, energy_mode, dE, k, m, g, dt, tmax):
     """Integrate one stance phase from touchdown to liftoff with accurate event location.
 
@@ -230,13 +246,7 @@ def stance_accurate(X, Y, U, V, L0, d, energy_mode, dE, k, m, g, dt, tmax):
         if phase == 1:
             l_b = math.sqrt(X * X + Y * Y)
             c0 = L0 - l_b
-            if energy_mode:
-                disc = c0 * c0 + 2.0 * dE / k
-                dd = l_b - L0 + math.sqrt(disc) if disc > 0.0 else l_b - L0
-            else:
-                dd = d
-            if L0 + dd < l_b:
-                dd = l_b - L0
+            dd = rest_length_step(l_b, L0, d, energy_mode, dE, k)
             d_used = dd
             L = L0 + dd
             e_in = 0.5 * k * ((L - l_b) ** 2 - c0 * c0)
@@ -272,48 +282,22 @@ def stance_accurate(X, Y, U, V, L0, d, energy_mode, dE, k, m, g, dt, tmax):
 
 
 @njit(cache=True)
+def _no_hop(status):
+    """The kernel's result tuple for a hop that never reaches stance."""
+    nan = math.nan
+    return (float(status), nan, nan, 0.0, 0.0, 0.0, nan, nan, nan, nan, nan, nan, nan, 0.0,
+            nan, nan)  # fmt: skip
+
+
+@njit(cache=True)
 def apex_map_kernel(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax):
     """Apex-to-apex step; returns a tuple of floats (status code first). See :func:`apex_map`."""
     nan = math.nan
     if y0 <= 0.0:
-        return (
-            float(FELL),
-            nan,
-            nan,
-            0.0,
-            0.0,
-            0.0,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            0.0,
-            nan,
-            nan,
-        )
+        return _no_hop(FELL)
     y_td = h + L0 * math.sin(alpha)
     if y0 < y_td:
-        return (
-            float(NO_TOUCHDOWN),
-            nan,
-            nan,
-            0.0,
-            0.0,
-            0.0,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            nan,
-            0.0,
-            nan,
-            nan,
-        )
+        return _no_hop(NO_TOUCHDOWN)
     t_td = math.sqrt(2.0 * (y0 - y_td) / g)
     x_td = v0 * t_td
     xf = x_td + L0 * math.cos(alpha)

@@ -28,6 +28,7 @@ from leg_sim.templates.slip import (
     OK,
     STATUS_NAMES,
     SlipParams,
+    rest_length_step,
     rk4_step,
 )
 from leg_sim.validation import InputError, check_positive
@@ -108,13 +109,7 @@ def _one(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax, out):
         if phase == 1:
             l_b = math.sqrt(X * X + Y * Y)
             c0 = L0 - l_b
-            if energy_mode:
-                disc = c0 * c0 + 2.0 * dE / k
-                dd = l_b - L0 + math.sqrt(disc) if disc > 0.0 else l_b - L0
-            else:
-                dd = d
-            if L0 + dd < l_b:
-                dd = l_b - L0
+            dd = rest_length_step(l_b, L0, d, energy_mode, dE, k)
             L = L0 + dd
             out[3] = dd
             out[4] = 0.5 * k * ((L - l_b) ** 2 - c0 * c0)
