@@ -87,6 +87,37 @@ class ResidualFit:
         self.samples += 1
 
 
+#: The controller's template map steps stance this many times coarser than the accurate
+#: map (RK4: the next apex changes by ~1e-9 m, the map runs ~7x faster).
+CONTROL_DT_FACTOR = 8.0
+
+
+def template_step(params: SlipParams, y0, v0, alpha, h, energy_input=None, dt_factor=None):
+    """One apex-to-apex step of the template for the controller: the accurate map's kernel
+    at ``dt_factor`` (default :data:`CONTROL_DT_FACTOR`) times its stance step, with the
+    energy input (J) delivered at the bottom (None: no input). Returns an ApexResult."""
+    from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result, apex_map_kernel
+
+    f = CONTROL_DT_FACTOR if dt_factor is None else dt_factor
+    p = params
+    out = apex_map_kernel(
+        float(y0),
+        float(v0),
+        float(alpha),
+        float(h),
+        0.0,
+        energy_input is not None,
+        0.0 if energy_input is None else float(energy_input),
+        p.stiffness,
+        p.mass,
+        p.rest_length,
+        p.gravity,
+        p.accurate_dt * f,
+        MAX_STANCE_HALF_PERIODS * math.pi / p.omega,
+    )
+    return _result(out)
+
+
 class WarmDeadbeat:
     """:func:`~controllers.deadbeat_running.running_deadbeat` with a warm start (same call
     signature and result type).
@@ -120,6 +151,9 @@ class WarmDeadbeat:
             mode = vt is not None
             dE = required_energy_input(params, y0, v0, h, yt, vt) if mode else 0.0
             fmap = _Map(params, y0, v0, h, mode, dE)
+            a = list(fmap.args)
+            a[4] *= CONTROL_DT_FACTOR  # coarser stance step (see CONTROL_DT_FACTOR)
+            fmap.args = tuple(a)
             lo, hi = ALPHA_SEARCH
 
             def f(a):

@@ -205,7 +205,8 @@ class VideoWriter:
 
     Use as a context manager; the file appears at ``path`` only after a clean
     close. ``crf`` is x264's constant rate factor (0 best .. 51 worst),
-    ``preset`` x264's speed preset.
+    ``preset`` x264's speed preset (ultrafast by default: the encoder then leaves the CPU to
+    the renderer, which on a machine without a GPU renders in software).
     """
 
     def __init__(
@@ -216,7 +217,7 @@ class VideoWriter:
         fps: float = DEFAULT_FPS,
         *,
         crf: int = 23,
-        preset: str = "veryfast",
+        preset: str = "ultrafast",
     ):
         import imageio_ffmpeg
 
@@ -340,7 +341,7 @@ def render_states(
     fps: float = DEFAULT_FPS,
     camera: CameraSpec | None = None,
     crf: int = 23,
-    preset: str = "veryfast",
+    preset: str = "ultrafast",
     progress: Callable[[int], None] | None = None,
     renderer: mujoco.Renderer | None = None,
 ) -> RenderStats:

@@ -19,7 +19,7 @@ An optional ``phase`` attribute (a short string) is logged.
 This module never imports :mod:`controllers`; the CLI and scripts wire them.
 
 Control rate: the controller is called every ``control_substeps`` physics steps
-(default 8: 250 Hz at the 0.5 ms timestep), and the steps between two calls run in one
+(default 10: 200 Hz at the 0.5 ms timestep), and the steps between two calls run in one
 ``mj_step(model, data, nstep)`` call. Contact interrupt: in flight, once the foot is
 within about one control period of the ground the rollout steps one physics step at
 a time and calls the controller at the first step whose foot force reaches
@@ -153,9 +153,9 @@ class RolloutConfig:
     """Rollout settings.
 
     ``max_time`` (s) of simulated time; ``control_substeps`` physics steps per
-    controller call (the controller runs at 1/(timestep*substeps) Hz, 250 Hz by
+    controller call (the controller runs at 1/(timestep*substeps) Hz, 200 Hz by
     default; the joint servos run at every physics step);
-    ``log_every`` controller calls per log row (125 Hz rows by default);
+    ``log_every`` controller calls per log row (40 Hz rows by default);
     ``interrupt_force`` (N): foot force at which a contact interrupt calls the
     controller early (0 disables the interrupt); ``seed`` for sensor noise;
     ``noise_angle`` (rad), ``noise_length`` (m), ``noise_rate`` (rad/s or m/s),
@@ -169,8 +169,8 @@ class RolloutConfig:
     """
 
     max_time: float = 30.0
-    control_substeps: int = 8
-    log_every: int = 2
+    control_substeps: int = 10
+    log_every: int = 5
     seed: int = 0
     noise_angle: float = 0.0
     noise_length: float = 0.0
@@ -539,6 +539,7 @@ def rollout(
         pending.clear()
 
     thr = cfg.touch_threshold
+    vz_adr = vel_adr + 2
     irq = cfg.interrupt_force
     k = cfg.control_substeps
     dt = float(m.opt.timestep)
@@ -604,12 +605,12 @@ def rollout(
                     if irq and not in_contact and sd[touch_adr] >= irq:
                         break
             else:
-                vz0 = sd[vel_adr + 2]
+                vz0 = sd[vz_adr]
                 if (
                     irq
                     and not in_contact
                     and vz0 < 0.0
-                    and foot_xpos[2] - foot_r - ground_at(foot_xpos[0]) < 0.01 - 2.0 * vz0 * tick
+                    and foot_xpos[2] - foot_r - ground_at(foot_xpos[0]) < 0.005 - 1.2 * vz0 * tick
                 ):
                     for _ in range(k):  # contact interrupt: watch the foot every step
                         step(m, d)
@@ -621,8 +622,11 @@ def rollout(
                     steps += k
 
             # --- events -------------------------------------------------------
+            # MuJoCo resets the state after a bad-state warning (time jumps back); other
+            # divergence warnings are polled every 8 control calls.
             if d.time < t_before or (
-                wnum[wsel[0]] + wnum[wsel[1]] + wnum[wsel[2]] + wnum[wsel[3]] != warn0_sum
+                not calls & 7
+                and wnum[wsel[0]] + wnum[wsel[1]] + wnum[wsel[2]] + wnum[wsel[3]] != warn0_sum
             ):
                 warn = [int(wnum[w]) for w in wsel]
                 which = [
@@ -637,6 +641,7 @@ def rollout(
                 diverged_at = (float(t_before), float(x_before))  # MuJoCo reset the state
                 break
             touch = sd[touch_adr] > thr
+            vz = sd[vz_adr]
             if touch != in_contact:  # debounced: the new state must persist
                 if change_since is None:
                     change_since = d.time
@@ -647,7 +652,6 @@ def rollout(
                     change_since = None
             else:
                 change_since = None
-            vz = sd[vel_adr + 2]
             if not in_contact and vz_prev > 0.0 >= vz:
                 event(snapshot("apex"))
             vz_prev = vz
