@@ -490,6 +490,8 @@ def rollout(
     g_last = len(ground_tab) - 1
     g_inv = 1.0 / gdx
 
+    fall_above = max(ground_tab) + cfg.fall_height  # no fall possible above this hip z
+
     def ground_at(x: float) -> float:
         i = int((x - x_lo) * g_inv + 0.5)
         return ground_tab[0 if i < 0 else (g_last if i > g_last else i)]
@@ -655,14 +657,27 @@ def rollout(
             if not in_contact and vz_prev > 0.0 >= vz:
                 event(snapshot("apex"))
             vz_prev = vz
-            if d.ncon:
-                hit = _riser_hit(d, robot_geom_list, foot_geom_list, riser_normal, nonfoot_collides)
+            n_con = d.ncon
+            if n_con:
+                if nonfoot_collides:
+                    hit = _riser_hit(
+                        d, robot_geom_list, foot_geom_list, riser_normal, nonfoot_collides
+                    )
+                else:  # only the foot can touch anything: look at the contact normals alone
+                    fr = d.contact.frame
+                    nx = abs(fr[0, 0]) if n_con == 1 else float(np.abs(fr[:, 0]).max())
+                    hit = (
+                        f"the foot hit a riser or nosing (contact normal |n_x| = {nx:.2f})"
+                        if nx > riser_normal
+                        else ""
+                    )
                 if hit:
                     event(snapshot("hit_riser"))
                     status, message = "hit_riser", hit
                     break
             x = torso_xpos[0]
-            if torso_xpos[2] - ground_at(x) < fall_height:
+            z = torso_xpos[2]
+            if z < fall_above and z - ground_at(x) < fall_height:
                 event(snapshot("fell"))
                 status = "fell"
                 message = f"the hip dropped below {fall_height:g} m above the ground"
