@@ -39,6 +39,7 @@ from controllers.anchor_template import (
     slip_params_for,
     template_step,
 )
+from controllers.deadbeat_running import RunningDeadbeat
 from controllers.running_course import alpha_for_foot
 from leg_sim.sim import JointCommand
 from leg_sim.validation import check_positive, check_real
@@ -54,6 +55,10 @@ APPROACH_SPAN = 3.0
 THRUST_RAMP = 0.015
 #: Thrust work (J) above which a hop updates the fitted thrust efficiency.
 EFFICIENCY_MIN_WORK = 60.0
+#: Touchdown angle (rad) of hopping in place when no step is found.
+HOP_IN_PLACE_ALPHA = math.radians(88.0)
+#: Foot shift (m per m/s of speed shortfall) of hopping in place.
+RAIBERT_GAIN = 0.1
 #: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
 #: remove only part of a rise's energy, so the apex may grow on the way down.
 STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
@@ -357,7 +362,7 @@ class PhaseController:
         if (
             self.phase == "IIa"
             and abs(hip) < g.vertical_tol
-            and (knee > 0.5 * self._fold or o.time - self._liftoff_time > 0.15)
+            and (knee > 0.35 * self._fold or o.time - self._liftoff_time > 0.08)
         ):
             self._enter("IIb", o.time)
         target_hip = math.pi / 2 - self._alpha
@@ -569,6 +574,12 @@ class PhaseController:
             if safe and res.feasible:
                 break
         res, h, yt, vt, fx = best[1]
+        if not math.isfinite(res.predicted_apex):
+            # No touchdown angle gives a step at all (too slow for the targets): hop in
+            # place, the leg near vertical, with the energy for the target height.
+            res = self._hop_in_place(y, v, base, yt, x, res.message)
+            fx = x + res.foot_x
+            h = self._height(fx) - base if terrain is not None else 0.0
         alpha, message, feasible = float(res.alpha), res.message, bool(res.feasible)
         if best[0][1] and math.isfinite(alpha):
             # No target gives a safe foothold: move the touchdown angle itself (the next
@@ -596,6 +607,35 @@ class PhaseController:
             feasible=feasible,
             message=message,
             predicted_foothold_x=fx,
+        )
+
+    def _hop_in_place(self, y, v, base, yt, x, why):
+        """A near-vertical landing (at most :data:`HOP_IN_PLACE_ALPHA` ahead, up to 3 cm
+        behind when slow) with the stance energy that brings the next apex to ``yt``, as a
+        deadbeat-shaped decision (feasible=False)."""
+        # Raibert's foot placement: the neutral point v Ts / 2 ahead, shifted back by a
+        # gain times the speed shortfall so a slow hop speeds up (never backwards).
+        ts = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
+        vt = self._stair_speed(x) if self._terrain is not None else self.gains.target_speed
+        off = 0.5 * v * ts + RAIBERT_GAIN * (v - vt)
+        a = math.acos(min(max(off / self.leg.l0, -0.05), math.cos(HOP_IN_PLACE_ALPHA)))
+        h = 0.0
+        if self._terrain is not None:
+            h = self._height(x + self.leg.l0 * math.cos(a)) - base
+        sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
+        if sol is None:
+            e, r = 0.0, template_step(self.template, y, v, a, h, 0.0)
+        else:
+            e, r = sol
+        return RunningDeadbeat(
+            alpha=a,
+            rest_length_change=0.0,
+            energy_input=float(e),
+            predicted_apex=float(r.apex_height),
+            predicted_speed=float(r.speed),
+            feasible=False,
+            message=f"hopping in place ({why})",
+            foot_x=float(r.foot_x) if math.isfinite(r.foot_x) else self.leg.l0 * math.cos(a),
         )
 
     def _stair_speed(self, x: float) -> float:
