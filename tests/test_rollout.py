@@ -37,14 +37,18 @@ def test_default_course_touchdown_angle_tracked_within_1_degree(default_run):
     assert default_run.summary["touchdown_angle_error_max_deg"] < 1.0
 
 
-@pytest.mark.xfail(
-    reason="17 cm / 28 cm stairs: the 3 kN thrust adds about one rise of energy per stance; "
-    "the climb stalls near the top",
-    strict=False,
-)
-def test_human_stairs_reach_the_end():
+def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser():
+    """Built-in stairs_human: 8 steps of 17 cm / 28 cm up, a landing, 8 down, one tread per
+    hop. Seed 0: the climb runs near the thrust's energy limit per stance, and other
+    noise seeds do not all complete (3 of 5 did when this was written)."""
     run = hop("stairs_human", speed=1.0)
-    assert run.summary["status"] == "completed", run.summary["message"]
+    s = run.summary
+    assert s["status"] == "completed", s["message"]
+    assert s["max_step_climbed"] >= 0.17 - 1e-9
+    assert s["max_step_descended"] >= 0.17 - 1e-9
+    assert s["touchdown_angle_error_max_deg"] < 1.0
+    kinds = {e.kind for e in run.result.events}
+    assert "hit_riser" not in kinds and "fell" not in kinds
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0, 3.0])
