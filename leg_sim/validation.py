@@ -16,7 +16,12 @@ class InputError(ValueError):
 
 
 def _fmt(value: object) -> str:
-    return repr(value) if not isinstance(value, float) else f"{value:g}"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, Integral) and not isinstance(value, bool) and abs(int(value)) > 10**40:
+        return f"{float(value):g}" if abs(int(value)) < 10**308 else "an integer beyond 1e308"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def check_real(
@@ -34,7 +39,10 @@ def check_real(
     """
     if isinstance(value, bool) or not isinstance(value, Real):
         raise InputError(f"{field} must be a real number, got {_fmt(value)}.")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise InputError(f"{field} must be finite, got {_fmt(value)}.") from None
     if not math.isfinite(x):
         raise InputError(f"{field} must be finite, got {_fmt(x)}.")
     bad = (lo is not None and (x <= lo if lo_open else x < lo)) or (
@@ -62,5 +70,5 @@ def check_int(field: str, value: object, *, lo: int | None = None, hi: int | Non
     if (lo is not None and n < lo) or (hi is not None and n > hi):
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
-        raise InputError(f"{field} must be an integer in [{lo_s}, {hi_s}], got {n}.")
+        raise InputError(f"{field} must be an integer in [{lo_s}, {hi_s}], got {_fmt(n)}.")
     return n
