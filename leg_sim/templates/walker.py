@@ -172,6 +172,14 @@ def stride_map(
     Returns NaNs where the stride fails or the start is infeasible (energy too low,
     y outside (0, l0)): the form :mod:`leg_sim.templates.poincare` expects.
     """
+    energy = check_real("energy", energy)
+    alpha = check_real("alpha", alpha, lo=0.0, hi=math.pi / 2, lo_open=True, hi_open=True)
+    try:
+        psi = np.asarray(psi, dtype=float)
+    except (TypeError, ValueError):
+        psi = None
+    if psi is None or psi.shape != (2,):
+        raise InputError("psi must be a VLO state (y, beta): two numbers.")
     y, beta = float(psi[0]), float(psi[1])
     if not (0.0 < y < params.rest_length and abs(beta) < math.pi / 2):
         return np.full(2, np.nan)
@@ -230,9 +238,15 @@ def simulate_batch(
     VLO interpolated. ``td_before_vlo`` and ``literal_fail`` switch the event definitions
     for the sensitivity study. Results do not depend on the number of threads.
     """
-    energy, alpha, y0, beta0 = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (energy, alpha, y0, beta0))
-    )
+    try:
+        energy, alpha, y0, beta0 = np.broadcast_arrays(
+            *(np.asarray(a, dtype=float) for a in (energy, alpha, y0, beta0))
+        )
+    except (TypeError, ValueError):
+        raise InputError(
+            "energy, alpha, y0 and beta0 must be numbers or numeric arrays of one common "
+            "(broadcastable) shape."
+        ) from None
     for name, arr in (("energy", energy), ("alpha", alpha), ("y0", y0), ("beta0", beta0)):
         if not np.all(np.isfinite(arr)):
             raise InputError(f"{name} must be finite everywhere, got a NaN or Inf entry.")
