@@ -167,7 +167,7 @@ def _fixed_lockstep(
                     if (yn > l0) if literal_fail else (dxs * dxs + yn * yn > l02):
                         status = FLIGHT
                     elif (not AFT[j]) and xn >= xa:
-                        s = (xa - x) / (xn - x)
+                        s = (xa - x) / (xn - x) if xn != x else 0.0  # at rest on the toe
                         ns = NS[j] + 1
                         NS[j] = ns
                         tv = t + s * dt

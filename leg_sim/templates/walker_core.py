@@ -276,7 +276,7 @@ def run_walker(
         else:
             if ev == _EV_VLO:
                 # Interpolate the VLO state at the toe crossing; keep integrating from step end.
-                s = (xa - x) / (xn - x)
+                s = (xa - x) / (xn - x) if xn != x else 0.0  # at rest on the toe
                 strides += 1
                 vlo_out[strides, 0] = t + s * dt
                 vlo_out[strides, 1] = x + s * (xn - x)
