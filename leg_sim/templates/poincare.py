@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from leg_sim.validation import InputError
+
 MapFn = Callable[[np.ndarray], np.ndarray]
 
 
@@ -94,6 +96,8 @@ def newton_root(
     into the model's valid domain.
     """
     x = np.array(x0, dtype=float)
+    if x.ndim != 1 or x.size == 0:
+        raise InputError(f"x0 must be a non-empty 1-D array, got shape {x.shape}.")
 
     def clip(z):
         return z if bounds is None else np.clip(z, bounds[0], bounds[1])
@@ -146,8 +150,15 @@ def find_fixed_point(
 ) -> FixedPoint:
     """Solve ``f(x) = x`` by damped Newton (:func:`newton_root` on ``f(x) - x``) from ``x0``;
     at convergence, the Jacobian of ``f`` by central differences and its eigenvalues."""
+
+    def residual(z):
+        fz = np.asarray(f(z), dtype=float)
+        if fz.shape != z.shape:
+            raise InputError(f"the map must return an array of shape {z.shape}, got {fz.shape}.")
+        return fz - z
+
     root = newton_root(
-        lambda z: np.asarray(f(z), dtype=float) - z, x0,
+        residual, x0,
         tol=tol, max_iter=max_iter, fd_step=fd_step, bounds=bounds,
     )  # fmt: skip
     n = root.x.size
