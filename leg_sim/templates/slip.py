@@ -56,6 +56,9 @@ STATUS_NAMES = ("ok", "fell", "backwards", "no_takeoff", "no_touchdown")
 #: RK4 steps per radian of the spring's natural motion (dt = 1 / (STEPS_PER_RADIAN * omega)).
 #: 300 gives dt ~ 2.1e-4 s for the default leg; apex-map errors ~1e-12 m (vs DOP853 at 1e-13).
 STEPS_PER_RADIAN = 300.0
+#: Largest |apex_height|, |ground_height| (m) and speed (m/s) the map accepts.
+MAX_HEIGHT = 1e4
+MAX_SPEED = 1e3
 #: Stance longer than this many natural half-periods (pi / omega) counts as "no_takeoff".
 MAX_STANCE_HALF_PERIODS = 20.0
 
@@ -336,10 +339,12 @@ def apex_map_kernel(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax)
 def _check_inputs(params, apex_height, speed, alpha, ground_height, rest_length_change):
     if not isinstance(params, SlipParams):
         raise InputError(f"params must be a SlipParams, got {type(params).__name__}.")
-    y0 = check_real("apex_height", apex_height)
-    v0 = check_real("speed", speed, lo=0.0)
+    # Bounds far beyond any hopper keep the kernels' arithmetic finite (a 1e308 m/s speed
+    # never leaves the stance loop).
+    y0 = check_real("apex_height", apex_height, lo=-MAX_HEIGHT, hi=MAX_HEIGHT)
+    v0 = check_real("speed", speed, lo=0.0, hi=MAX_SPEED)
     a = check_real("alpha", alpha, lo=0.0, hi=math.pi / 2, lo_open=True, hi_open=True)
-    h = check_real("ground_height", ground_height)
+    h = check_real("ground_height", ground_height, lo=-MAX_HEIGHT, hi=MAX_HEIGHT)
     d = check_real(
         "rest_length_change",
         rest_length_change,
