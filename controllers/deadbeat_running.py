@@ -29,6 +29,8 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from leg_sim.templates.slip import (
+    MAX_HEIGHT,
+    MAX_SPEED,
     MAX_STANCE_HALF_PERIODS,
     OK,
     STATUS_NAMES,
@@ -76,11 +78,12 @@ class RunningDeadbeat:
 def _check_state(params, apex_height, speed, ground_height, target_apex, target_speed):
     if not isinstance(params, SlipParams):
         raise InputError(f"params must be a SlipParams, got {type(params).__name__}.")
-    y0 = check_real("apex_height", apex_height)
-    v0 = check_real("speed", speed, lo=0.0)
-    h = check_real("ground_height", ground_height)
-    yt = check_real("target_apex", target_apex, lo=0.0, lo_open=True)
-    vt = None if target_speed is None else check_real("target_speed", target_speed, lo=0.0)
+    hmax, vmax = MAX_HEIGHT, MAX_SPEED
+    y0 = check_real("apex_height", apex_height, lo=-hmax, hi=hmax)
+    v0 = check_real("speed", speed, lo=0.0, hi=vmax)
+    h = check_real("ground_height", ground_height, lo=-hmax, hi=hmax)
+    yt = check_real("target_apex", target_apex, lo=0.0, lo_open=True, hi=hmax)
+    vt = None if target_speed is None else check_real("target_speed", target_speed, lo=0.0, hi=vmax)
     return y0, v0, h, yt, vt
 
 
