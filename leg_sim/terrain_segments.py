@@ -46,7 +46,10 @@ def _real(
     where = _where(i, kind)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{where}: {name} must be a number ({unit}), got {value!r}.")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the float range
+        x = math.inf
     if not math.isfinite(x):
         raise InputError(f"{where}: {name} must be finite, got {x!r}.")
     u = f" {unit}" if unit else ""
@@ -177,11 +180,11 @@ def _parse_segment(i: int, spec: object) -> Segment:
     if "kind" not in spec:
         raise InputError(f"segment {i}: kind is missing (one of {', '.join(KINDS)}).")
     kind = spec["kind"]
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise InputError(f"segment {i}: kind must be one of {', '.join(KINDS)}, got {kind!r}.")
     cls = KINDS[kind]
     names = [f.name for f in fields(cls)]
-    extra = sorted(set(spec) - set(names) - {"kind"})
+    extra = sorted(set(spec) - set(names) - {"kind"}, key=str)
     if extra:
         raise InputError(
             f"{_where(i, kind)}: unknown field {extra[0]!r} (fields: {', '.join(names)})."
