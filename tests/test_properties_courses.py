@@ -80,7 +80,11 @@ ROUGH = st.fixed_dictionaries(
     }
 )
 SLOPE = st.fixed_dictionaries(
-    {"kind": st.just("slope"), "length": maybe(st.floats(0.1, 10.0)), "grade": maybe(st.floats(-1, 1))}
+    {
+        "kind": st.just("slope"),
+        "length": maybe(st.floats(0.1, 10.0)),
+        "grade": maybe(st.floats(-1, 1)),
+    }
 )
 GOOD_SEGMENT = st.one_of(FLAT, STAIRS, ROUGH, SLOPE)
 
@@ -176,7 +180,9 @@ def _toml_value(v) -> str:
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        return (
+            "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        )
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     return '"?"'
@@ -218,7 +224,9 @@ def _fields(kind):
     where=st.floats(0.0, 1.0),
     junk=st.binary(min_size=1, max_size=8),
 )
-def test_random_course_files_load_or_fail_with_the_path(tmp_path_factory, segments, damage, where, junk):
+def test_random_course_files_load_or_fail_with_the_path(
+    tmp_path_factory, segments, damage, where, junk
+):
     text = _to_toml(segments).encode()
     cut = int(where * len(text))
     if damage == "truncate":
@@ -278,7 +286,9 @@ def test_no_code_runs_from_user_files(path):
         for n in ast.walk(tree)
         if isinstance(n, (ast.Import, ast.ImportFrom))
         for a in n.names
-    } | {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    } | {
+        n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module
+    }
     assert not ({"eval", "exec", "__import__"} & names)
     assert not ({"pickle", "marshal", "yaml", "shelve", "dill", "cloudpickle"} & imported)
     assert "allow_pickle=True" not in src
