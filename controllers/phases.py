@@ -239,7 +239,7 @@ class PhaseController:
         behind = self._edges[(self._edges > fx - reach) & (self._edges < fx)]
         if behind.size == 0:
             return True
-        top = max(float(t(ex - 0.01)) for ex in behind)
+        top = max(self._edge_side(ex, -1) for ex in behind)
         return fz > top + self.gains.leg_clearance
 
     def _fold_for(self, x: float) -> float:
@@ -249,9 +249,8 @@ class PhaseController:
         if e.size:
             if np.any(np.abs(e - x) < 0.3):
                 return self.gains.fold_angle
-            t = self._terrain
             for ex in e[(e >= x) & (e < x + 1.0)]:
-                if float(t(ex + 0.01)) > float(t(ex - 0.01)):
+                if self._edge_side(ex, 1) > self._edge_side(ex, -1):
                     return self.gains.fold_angle
         return self.gains.fold_angle_level
 
@@ -268,6 +267,16 @@ class PhaseController:
             return float(self._terrain(x))
         f = u - i
         return h[i] + f * (h[i + 1] - h[i])
+
+    def _edge_side(self, ex: float, side: int) -> float:
+        """Ground height (m) 1 cm before (side -1) or after (side +1) the stair edge at
+        ``ex``, from the map, remembered per edge."""
+        key = (float(ex), side)
+        h = self._edge_cache.get(key)
+        if h is None:
+            h = float(self._terrain(float(ex) + 0.01 * side))
+            self._edge_cache[key] = h
+        return h
 
     def _find_edges(self, terrain) -> np.ndarray:
         xs = np.arange(-2.0, 200.0, 0.005)
@@ -289,6 +298,7 @@ class PhaseController:
         else:
             self._edges = np.zeros(0)
         fx, fz = self._foot_xz(o)
+        self._edge_cache: dict = {}
         self._table = None
         if o.terrain is not None:
             xs = np.arange(-5.0, 205.0, 0.005)
@@ -650,8 +660,7 @@ class PhaseController:
         if not near.size:
             return g.target_speed
         i = int(near[0])
-        t = self._terrain
-        rise = abs(float(t(e[i] + 0.01)) - float(t(e[i] - 0.01)))
+        rise = abs(self._edge_side(e[i], 1) - self._edge_side(e[i], -1))
         tread = float(e[i + 1] - e[i]) if i + 1 < e.size else math.inf
         if not math.isfinite(tread) or tread > 1.5:
             return g.target_speed
@@ -671,9 +680,8 @@ class PhaseController:
         ahead = e[(e > x) & (e < x + APPROACH_SPAN)]
         if not ahead.size:
             return 0.0
-        t = self._terrain
         e0 = float(ahead[0])
-        rise = max(0.0, float(t(e0 + 0.01)) - float(t(e0 - 0.01)))
+        rise = max(0.0, self._edge_side(e0, 1) - self._edge_side(e0, -1))
         return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
 
     def _edges_near(self, lo: float, hi: float) -> bool:
@@ -897,7 +905,6 @@ class PhaseController:
             return True
         if np.min(np.abs(e - fx)) < g.nosing_margin:
             return False
-        t = self._terrain
         lp = self.leg
         if apex is not None:
             x0, z0, v = apex
@@ -909,16 +916,15 @@ class PhaseController:
                 if tt < 0.0:
                     continue
                 foot_z = z0 - 0.5 * lp.gravity * tt * tt - lp.l0 * math.sin(alpha)
-                top = max(float(t(ex - 0.01)), float(t(ex + 0.01)))
+                top = max(self._edge_side(ex, -1), self._edge_side(ex, 1))
                 if foot_z < top + g.leg_clearance:
                     return False
         # The straight leg must clear any edge between the hip and the foot at touchdown.
         hip_x = fx - self.leg.l0 * math.cos(alpha)
         between = e[(e > hip_x) & (e < fx)]
         if between.size:
-            t = self._terrain
             for ex in between:
-                top = max(float(t(ex - 0.01)), float(t(ex + 0.01)))
+                top = max(self._edge_side(ex, -1), self._edge_side(ex, 1))
                 leg_z = ground + (fx - ex) * math.tan(alpha)
                 if leg_z < top + g.leg_clearance:
                     return False

@@ -57,6 +57,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--sim-time", type=float, default=10.0)
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--course",
+        default=None,
+        help="built-in course name or TOML (default: 50 m flat at 2 m/s; courses run at 1 m/s)",
+    )
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     args = ap.parse_args(argv)
@@ -64,19 +69,22 @@ def main(argv=None) -> dict:
     from leg_sim.commands.hop import hop
     from leg_sim.log import read_log
     from leg_sim.sim import RolloutConfig
-    from leg_sim.terrain import Course, Flat
+    from leg_sim.terrain import Course, Flat, load_course
 
-    course = Course([Flat(length=50.0)], name="flat")
+    course = Course([Flat(length=50.0)], name="flat") if args.course is None else None
+    speed = 2.0
+    if course is None:
+        course, speed = load_course(args.course), 1.0
     cfg = RolloutConfig()
-    hop(course, speed=2.0, max_time=1.0)  # warm-up: numba caches, imports
+    hop(course, speed=speed, max_time=1.0)  # warm-up: numba caches, imports
     closed_rates, bare_rates, batched_rates, wall_rates = [], [], [], []
     rows_k = cfg.control_substeps * cfg.log_every
     for rep in range(args.repeats):  # interleaved, best of n: robust to a busy machine
         with tempfile.TemporaryDirectory() as tmp:
             run = hop(
                 course,
-                speed=2.0,
-                max_time=args.sim_time,
+                speed=speed,
+                max_time=args.sim_time if args.course is None else None,
                 log_path=Path(tmp) / "log.csv",
                 record_qpos=not args.no_render and rep == 0,
             )
@@ -104,6 +112,7 @@ def main(argv=None) -> dict:
         "control_rate_hz": rate,
         "physics_rate_hz": 1.0 / res.timestep,
         "status": res.status,
+        "course": getattr(course, "name", "flat"),
     }
     print(
         f"closed loop {closed:,.0f} steps/s vs bare mj_step {bare:,.0f} steps/s (one call per "
