@@ -153,7 +153,10 @@ def run_cli(argv: list[str]) -> tuple[object, str, str]:
 
 def _names(argv: list[str]) -> set[str]:
     """The ways an error may name a flag: '--max-time', 'max-time', 'max_time', 'time'..."""
-    names = {a for a in argv[1:] if "/" in a}  # a path names itself
+    # A path names itself (or the folder of it that failed).
+    names = {
+        a.rsplit("/", k)[0] for a in argv[1:] if "/" in a for k in (0, 1) if a.rsplit("/", k)[0]
+    }
     for a in argv[1:]:
         if a.startswith("--") and len(a) > 2:
             base = a[2:]
