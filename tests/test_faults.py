@@ -1,0 +1,152 @@
+"""Faults end cleanly: bad output paths fail in one sentence before any work starts, and
+a study killed with SIGKILL half way leaves only complete, parseable result files."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from leg_sim.cli import main
+
+
+class Reached(Exception):
+    """The expensive work was started (a stub raises this)."""
+
+
+def _stub(*args, **kwargs):
+    raise Reached
+
+
+def run_cli(argv, stubs=()):
+    err = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp:
+        for target in stubs:
+            mp.setattr(target, _stub)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                status = main(argv)
+        except SystemExit as exc:
+            status = exc.code
+        except Reached:
+            status = "reached"
+    return status, err.getvalue()
+
+
+def one_error_line(stderr: str) -> str:
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- walking-grid --out
+
+
+@pytest.mark.parametrize("kind", ["file", "under_file", "proc"])
+def test_walking_grid_refuses_an_unwritable_out_before_the_filter(tmp_path, kind):
+    f = tmp_path / "file.txt"
+    f.write_text("x")
+    out = {"file": f, "under_file": f / "sub", "proc": Path("/proc/self")}[kind]
+    status, err = run_cli(
+        ["walking-grid", "--out", str(out), "--no-figures", "--no-sensitivity"],
+        stubs=["leg_sim.templates.walker_grid.run_filter"],
+    )
+    assert status == 2, (status, err)  # never "reached": the filter did not start
+    line = one_error_line(err)
+    assert str(out) in line or str(f) in line
+
+
+# --------------------------------------------------------------------------- hop --log / --video
+
+
+def test_hop_refuses_an_unwritable_log(tmp_path):
+    status, err = run_cli(["hop", "--log", "/proc/self/leg.csv", "--max-time", "0.05"])
+    assert status == 2
+    assert "/proc/self/leg.csv" in one_error_line(err)
+
+
+def test_hop_refuses_a_log_path_that_is_a_folder(tmp_path):
+    status, err = run_cli(["hop", "--log", str(tmp_path), "--max-time", "0.05"])
+    assert status == 2
+    assert "directory" in one_error_line(err)
+
+
+def test_hop_log_in_a_missing_folder_is_created_and_complete(tmp_path):
+    log = tmp_path / "new" / "deeper" / "hop.csv"
+    status, err = run_cli(["hop", "--log", str(log), "--max-time", "0.3", "--json"])
+    assert status in (0, 1), err
+    rows = list(csv.reader(log.open()))
+    assert rows[0][0] == "time" and len(rows) > 2
+    assert all(len(r) == len(rows[0]) for r in rows)
+    assert [p.name for p in log.parent.iterdir()] == ["hop.csv"]  # no .part left behind
+
+
+@pytest.mark.parametrize(
+    "video,why",
+    [("clip.avi", "must end in .mp4"), ("/proc/self/clip.mp4", "not writable"), ("DIR", "")],
+)
+def test_hop_refuses_a_bad_video_path_before_the_rollout(tmp_path, video, why):
+    if video == "DIR":
+        (tmp_path / "d.mp4").mkdir()
+        video, why = str(tmp_path / "d.mp4"), "directory"
+    status, err = run_cli(["hop", "--video", video], stubs=["leg_sim.commands.hop.hop"])
+    assert status == 2, (status, err)
+    assert why in one_error_line(err)
+
+
+# --------------------------------------------------------------------------- SIGKILL mid-study
+
+
+def _complete(path: Path) -> None:
+    """Raise unless ``path`` is a whole result file of its type."""
+    text = path.read_text()
+    if path.suffix == ".json":
+        json.loads(text)
+    elif path.suffix == ".csv":
+        assert text.endswith("\n")
+        rows = list(csv.reader(text.splitlines()))
+        assert rows and all(len(r) == len(rows[0]) for r in rows)
+        for r in rows[1:]:
+            [float(v) for v in r if v != ""]
+    elif path.suffix == ".png":
+        data = path.read_bytes()
+        assert data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82")
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.4])
+def test_sigkill_after_candidates_leaves_complete_files_only(tmp_path, delay):
+    out = tmp_path / "study"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    p = subprocess.Popen(
+        [sys.executable, "-m", "leg_sim.cli", "walking-grid", "--out", str(out), "--json",
+         "--workers", "1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+    )  # fmt: skip
+    try:
+        t0 = time.monotonic()
+        while not (out / "candidates.csv").exists():
+            assert p.poll() is None, "the study ended before writing candidates.csv"
+            assert time.monotonic() - t0 < 120, "no candidates.csv after 120 s"
+            time.sleep(0.005)
+        time.sleep(delay)
+    finally:
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    names = sorted(q.name for q in out.iterdir())
+    results = [n for n in names if not n.startswith(".")]
+    assert "candidates.csv" in results and "summary.json" in results
+    for n in results:
+        _complete(out / n)
+    # Anything half-written is a hidden temporary sibling, never a result name.
+    assert all(n.endswith((".tmp", ".png", ".part")) for n in names if n.startswith("."))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["n_candidates"] == sum(1 for _ in open(out / "candidates.csv")) - 1
