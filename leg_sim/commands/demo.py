@@ -8,6 +8,7 @@ from pathlib import Path
 
 from leg_sim.commands.common import print_json, to_jsonable
 from leg_sim.fileio import write_json
+from leg_sim.validation import InputError
 
 NAME = "demo"
 HELP = "Hop the default course and write summary.json, hop_log.csv and hop.mp4 (if GL works)."
@@ -25,7 +26,10 @@ def run(args: argparse.Namespace) -> int:
     from leg_sim.commands import hop as hop_cmd
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {str(out)!r} cannot be created ({exc.strerror or exc}).") from None
     video = not args.no_video
     if video:
         try:
