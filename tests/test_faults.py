@@ -150,3 +150,36 @@ def test_sigkill_after_candidates_leaves_complete_files_only(tmp_path, delay):
     assert all(n.endswith((".tmp", ".png", ".part")) for n in names if n.startswith("."))
     s = json.loads((out / "summary.json").read_text())
     assert s["n_candidates"] == sum(1 for _ in open(out / "candidates.csv")) - 1
+
+
+# --------------------------------------------------------------------------- robustness script
+
+
+def test_robustness_script_records_every_trial_and_its_cause(tmp_path):
+    out = tmp_path / "rob"
+    p = subprocess.run(
+        [sys.executable, "scripts/robustness.py", "--out", str(out), "--trials", "1",
+         "--studies", "stairs,params", "--seed", "5", "--max-time", "6"],
+        capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1],
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr[-2000:]
+    lines = (out / "trials.jsonl").read_text().splitlines()
+    recs = [json.loads(ln) for ln in lines]
+    assert len(recs) == 1 + 4  # one stairs trial, four template errors
+    for r in recs:
+        assert r["status"] and r["status"] not in ("error", "not_applied"), r
+        assert isinstance(r["end_x"], float) and isinstance(r["end_time"], float)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["finished"] and s["n_trials"] == 5
+    for row in s["table"]:
+        assert row["completed"] + sum(row["failure_causes"].values()) == row["trials"]
+        assert len(row["failures"]) == row["trials"] - row["completed"]
+    assert not [q for q in out.iterdir() if q.name.startswith(".")]
+
+
+def test_robustness_script_refuses_bad_flags(tmp_path):
+    p = subprocess.run(
+        [sys.executable, "scripts/robustness.py", "--out", str(tmp_path), "--trials", "0"],
+        capture_output=True, text=True, timeout=60, cwd=Path(__file__).resolve().parents[1],
+    )  # fmt: skip
+    assert p.returncode == 2 and "--trials" in one_error_line(p.stderr)
