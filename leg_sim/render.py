@@ -270,6 +270,9 @@ class VideoWriter:
         if gen is not None:
             gen.close()
         if keep and self.frames > 0 and os.path.exists(self._tmp):
+            from leg_sim.fileio import _umask_mode
+
+            os.chmod(self._tmp, _umask_mode())  # mkstemp made it owner-only
             os.replace(self._tmp, self.path)
             return self.path
         if os.path.exists(self._tmp):
