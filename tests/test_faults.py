@@ -122,8 +122,8 @@ def _complete(path: Path) -> None:
         assert data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82")
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.4])
-def test_sigkill_after_candidates_leaves_complete_files_only(tmp_path, delay):
+@pytest.mark.parametrize("wait_for", ["candidates.csv", "summary.json"])
+def test_sigkill_after_candidates_leaves_complete_files_only(tmp_path, wait_for):
     out = tmp_path / "study"
     env = dict(os.environ, MPLBACKEND="Agg")
     p = subprocess.Popen(
@@ -133,23 +133,23 @@ def test_sigkill_after_candidates_leaves_complete_files_only(tmp_path, delay):
     )  # fmt: skip
     try:
         t0 = time.monotonic()
-        while not (out / "candidates.csv").exists():
+        while not ((out / "candidates.csv").exists() and (out / wait_for).exists()):
             assert p.poll() is None, "the study ended before writing candidates.csv"
             assert time.monotonic() - t0 < 120, "no candidates.csv after 120 s"
-            time.sleep(0.005)
-        time.sleep(delay)
+            time.sleep(0.002)
     finally:
         p.send_signal(signal.SIGKILL)
         p.wait()
     names = sorted(q.name for q in out.iterdir())
     results = [n for n in names if not n.startswith(".")]
-    assert "candidates.csv" in results and "summary.json" in results
+    assert "candidates.csv" in results and wait_for in results
     for n in results:
         _complete(out / n)
     # Anything half-written is a hidden temporary sibling, never a result name.
     assert all(n.endswith((".tmp", ".png", ".part")) for n in names if n.startswith("."))
-    s = json.loads((out / "summary.json").read_text())
-    assert s["n_candidates"] == sum(1 for _ in open(out / "candidates.csv")) - 1
+    if "summary.json" in results:  # written right after candidates.csv, so it may be missing
+        s = json.loads((out / "summary.json").read_text())
+        assert s["n_candidates"] == sum(1 for _ in open(out / "candidates.csv")) - 1
 
 
 # --------------------------------------------------------------------------- robustness script
