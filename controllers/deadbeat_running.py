@@ -78,12 +78,11 @@ class RunningDeadbeat:
 def _check_state(params, apex_height, speed, ground_height, target_apex, target_speed):
     if not isinstance(params, SlipParams):
         raise InputError(f"params must be a SlipParams, got {type(params).__name__}.")
-    hmax, vmax = MAX_HEIGHT, MAX_SPEED
-    y0 = check_real("apex_height", apex_height, lo=-hmax, hi=hmax)
-    v0 = check_real("speed", speed, lo=0.0, hi=vmax)
-    h = check_real("ground_height", ground_height, lo=-hmax, hi=hmax)
-    yt = check_real("target_apex", target_apex, lo=0.0, lo_open=True, hi=hmax)
-    vt = None if target_speed is None else check_real("target_speed", target_speed, lo=0.0, hi=vmax)
+    y0 = check_real("apex_height", apex_height)
+    v0 = check_real("speed", speed, lo=0.0)
+    h = check_real("ground_height", ground_height)
+    yt = check_real("target_apex", target_apex, lo=0.0, lo_open=True)
+    vt = None if target_speed is None else check_real("target_speed", target_speed, lo=0.0)
     return y0, v0, h, yt, vt
 
 
@@ -164,6 +163,15 @@ def running_deadbeat(
     a_hi = check_real(
         "alpha_bounds[1]", alpha_bounds[1], lo=a_lo, hi=math.pi / 2, lo_open=True, hi_open=True
     )
+    if max(abs(y0), abs(h), yt) > MAX_HEIGHT or max(v0, vt or 0.0) > MAX_SPEED:
+        # A wild state estimate, far outside any hopper (the apex map refuses it, and a
+        # 1e308 m/s speed would never leave stance): no plan, but no exception in the loop.
+        return RunningDeadbeat(
+            alpha=0.5 * (a_lo + a_hi), rest_length_change=0.0, energy_input=0.0,
+            predicted_apex=math.nan, predicted_speed=math.nan, feasible=False,
+            message=f"state outside the template's range (|heights| <= {MAX_HEIGHT:g} m, "
+            f"speeds <= {MAX_SPEED:g} m/s)",
+        )  # fmt: skip
     energy_mode = vt is not None
     dE = required_energy_input(params, y0, v0, h, yt, vt) if energy_mode else 0.0
     fmap = _Map(params, y0, v0, h, energy_mode, dE)
