@@ -183,3 +183,16 @@ def test_robustness_script_refuses_bad_flags(tmp_path):
         capture_output=True, text=True, timeout=60, cwd=Path(__file__).resolve().parents[1],
     )  # fmt: skip
     assert p.returncode == 2 and "--trials" in one_error_line(p.stderr)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="demo.py (being reworked, not ours to edit) lets mkdir fail: 'File exists (PATH).' "
+    "instead of naming --out and saying it is a file, not a folder",
+)
+def test_demo_out_that_is_a_file_is_named_as_the_flag(tmp_path):
+    f = tmp_path / "file.txt"
+    f.write_text("x")
+    status, err = run_cli(["demo", "--out", str(f)], stubs=["leg_sim.commands.hop.hop"])
+    assert status == 2
+    assert "--out" in one_error_line(err)
