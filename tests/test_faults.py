@@ -185,11 +185,6 @@ def test_robustness_script_refuses_bad_flags(tmp_path):
     assert p.returncode == 2 and "--trials" in one_error_line(p.stderr)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="demo.py (being reworked, not ours to edit) lets mkdir fail: 'File exists (PATH).' "
-    "instead of naming --out and saying it is a file, not a folder",
-)
 def test_demo_out_that_is_a_file_is_named_as_the_flag(tmp_path):
     f = tmp_path / "file.txt"
     f.write_text("x")
