@@ -27,16 +27,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from leg_sim.studies.walking import WalkingStudyConfig, describe, run_walking_study
+    from leg_sim.validation import InputError
 
-    config = WalkingStudyConfig(
-        dt=args.dt, strides=args.strides, incremental_dt=args.incremental_dt,
-        max_strides=args.max_strides, figures=not args.no_figures,
-        sensitivity=not args.no_sensitivity,
-    )  # fmt: skip
-    workers = set_workers(args.workers)
+    try:
+        config = WalkingStudyConfig(
+            dt=args.dt, strides=args.strides, incremental_dt=args.incremental_dt,
+            max_strides=args.max_strides, figures=not args.no_figures,
+            sensitivity=not args.no_sensitivity,
+        )  # fmt: skip
+        workers = set_workers(args.workers)
+    except InputError as exc:  # name the flag, not the config field ("max_strides ...")
+        field, rest = str(exc).split(" ", 1)
+        raise InputError(f"--{field.replace('_', '-')} {rest}") from None
     if args.out.exists() and not args.out.is_dir():
-        from leg_sim.validation import InputError
-
         raise InputError(f"--out must be a directory, got the file {args.out}.")
     summary = run_walking_study(args.out, config, quiet=args.json)
     summary["workers"] = workers
