@@ -25,8 +25,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from controllers.deadbeat_walking import deadbeat_walk
     from leg_sim.templates.walker import WalkerParams
+    from leg_sim.validation import check_positive
 
-    params = WalkerParams() if args.stiffness is None else WalkerParams(stiffness=args.stiffness)
+    k = args.stiffness
+    params = (
+        WalkerParams() if k is None else WalkerParams(stiffness=check_positive("--stiffness", k))
+    )
     plan, target = deadbeat_walk(
         params, args.energy, args.y, args.beta, args.target_alpha, args.target_y
     )

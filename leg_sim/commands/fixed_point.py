@@ -27,8 +27,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from leg_sim.templates.walker import WalkerParams, validate_vlo
     from leg_sim.templates.walker_grid import refine
+    from leg_sim.validation import check_positive
 
-    kw = {k: v for k, v in (("stiffness", args.stiffness), ("mass", args.mass)) if v is not None}
+    kw = {
+        k: check_positive(f"--{k}", v)
+        for k, v in (("stiffness", args.stiffness), ("mass", args.mass))
+        if v is not None
+    }
     params = WalkerParams(**kw)
     validate_vlo(params, args.energy, args.alpha, args.y0, args.beta,
                  ("--energy", "--alpha", "--y0", "--beta"))  # fmt: skip
