@@ -21,13 +21,14 @@ touchdown angle and the energy for the landing ground at the predicted foothold
 (the course height when the course is known; the last sensed foothold height when
 blind). On stairs the foothold is kept a margin away from nosings/risers by adjusting
 the speed/height targets of this hop. Per hop the controller records the template's
-predicted next apex and the measured one (:attr:`PhaseController.hops`).
+predicted next apex and the measured one (:attr:`PhaseController.hops`). The planning
+(deadbeat, stairs footholds, terrain map) lives in :mod:`controllers.stairs_planner`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,40 +38,29 @@ from controllers.anchor_template import (
     damping_loss,
     impact_loss,
     slip_params_for,
-    template_step,
 )
-from controllers.deadbeat_running import RunningDeadbeat
-from controllers.running_course import alpha_for_foot
+from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planner's constants)
+    APPROACH_RESERVE,
+    APPROACH_SPAN,
+    HOP_IN_PLACE_ALPHA,
+    LOOKAHEAD_CANDIDATES,
+    MAX_RISE_PER_HOP,
+    NEXT_RISE_SPAN,
+    RAIBERT_GAIN,
+    STAIR_APEX_DOWN,
+    STAIR_APEX_UP,
+    STAIR_REACH,
+    HopRecord,
+    StairsPlanner,
+)
 from leg_sim.sim import JointCommand
 from leg_sim.validation import check_positive, check_real
 
 PHASES = ("I", "IIa", "IIb", "III")
-#: Footholds on stairs are searched this far (m) ahead of the apex.
-STAIR_REACH = 1.3
-#: The apex after a landing is raised by the rise of the ground this far (m) past the foot.
-NEXT_RISE_SPAN = 0.35
-#: Approaching stairs up, the apex is raised for the first rise this far (m) ahead.
-APPROACH_SPAN = 3.0
 #: Time (s) over which the stance thrust ramps in.
 THRUST_RAMP = 0.015
 #: Thrust work (J) above which a hop updates the fitted thrust efficiency.
 EFFICIENCY_MIN_WORK = 60.0
-#: Touchdown angle (rad) of hopping in place when no step is found.
-HOP_IN_PLACE_ALPHA = math.radians(88.0)
-#: Foot shift (m per m/s of speed shortfall) of hopping in place.
-RAIBERT_GAIN = 0.1
-#: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
-#: remove only part of a rise's energy, so the apex may grow on the way down.
-STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
-#: The same on the way up: a higher apex lands harder, and the deeper compression lets
-#: the thrust add the energy of a whole rise in one stance.
-STAIR_APEX_UP = (0.06, 0.12, 0.2)
-#: Stair footholds (best first) whose next hop is also evaluated.
-LOOKAHEAD_CANDIDATES = 15
-#: Extra apex height (m) built up before stairs up: an energy reserve for the climb.
-APPROACH_RESERVE = 0.2
-#: Largest height change (m) per hop on stairs (the thrust's energy per stance).
-MAX_RISE_PER_HOP = 0.2
 
 
 @dataclass(frozen=True)
@@ -124,39 +114,7 @@ class PhaseGains:
         check_real("fit_gain", self.fit_gain, lo=0.0, hi=1.0)
 
 
-@dataclass
-class HopRecord:
-    """One apex-to-apex hop as the controller saw it (m, m/s, rad, J, s)."""
-
-    apex_time: float
-    apex_x: float
-    apex_height: float  #: above the current ground
-    speed: float
-    ground: float  #: current ground height (m, absolute)
-    landing_ground: float  #: assumed landing ground height (absolute)
-    target_apex: float
-    target_speed: float
-    alpha: float
-    energy_input: float
-    predicted_apex: float  #: template (raw) next apex above the landing ground
-    predicted_speed: float
-    fitted_apex: float  #: template + residual fit (what the fitted template predicts)
-    fitted_speed: float
-    feasible: bool
-    message: str
-    predicted_foothold_x: float = math.nan  #: where the plan puts the foot (m)
-    touchdown_angle: float = math.nan  #: measured leg angle at touchdown
-    foothold_x: float = math.nan
-    foothold_ground: float = math.nan
-    measured_apex: float = math.nan  #: next apex above the actual landing ground
-    measured_speed: float = math.nan
-    ballistic_apex: float = math.nan  #: next apex predicted from the liftoff state (m)
-    ballistic_speed: float = math.nan
-    thrust: float = 0.0
-    phases: list[str] = field(default_factory=list)
-
-
-class PhaseController:
+class PhaseController(StairsPlanner):
     """The jointed leg's hopping controller (see the module doc).
 
     ``leg``: the robot's ``LegParams`` (design data a robot knows about itself);
@@ -253,36 +211,6 @@ class PhaseController:
                 if self._edge_side(ex, 1) > self._edge_side(ex, -1):
                     return self.gains.fold_angle
         return self.gains.fold_angle_level
-
-    def _height(self, x: float) -> float:
-        """Ground height (m) at ``x`` from the known map, looked up in a 5 mm table built at
-        reset (linear between samples; exact queries near stair edges use the map itself)."""
-        tab = self._table
-        if tab is None:
-            return float(self._terrain(x))
-        x0, inv, h = tab
-        u = (x - x0) * inv
-        i = int(u)
-        if i < 0 or i >= len(h) - 1:
-            return float(self._terrain(x))
-        f = u - i
-        return h[i] + f * (h[i + 1] - h[i])
-
-    def _edge_side(self, ex: float, side: int) -> float:
-        """Ground height (m) 1 cm before (side -1) or after (side +1) the stair edge at
-        ``ex``, from the map, remembered per edge."""
-        key = (float(ex), side)
-        h = self._edge_cache.get(key)
-        if h is None:
-            h = float(self._terrain(float(ex) + 0.01 * side))
-            self._edge_cache[key] = h
-        return h
-
-    def _find_edges(self, terrain) -> np.ndarray:
-        xs = np.arange(-2.0, 200.0, 0.005)
-        h = np.asarray(terrain(xs), dtype=float)
-        jump = np.abs(np.diff(h)) > 0.02
-        return 0.5 * (xs[1:][jump] + xs[:-1][jump])
 
     # ----------------------------------------------------------------- protocol
     def reset(self, o) -> None:
@@ -538,394 +466,3 @@ class PhaseController:
         self._current = rec
         self._alpha = rec.alpha
         self._planned = True
-
-    # ----------------------------------------------------------------- planning
-    def _plan(self, x: float, y: float, v: float, o) -> HopRecord:
-        g = self.gains
-        base = self._ground
-        terrain = self._terrain
-        if terrain is not None and self._edges_near(x - 0.3, x + STAIR_REACH + 0.5):
-            rec = self._plan_stairs(x, y, v, o)
-            if rec is not None:
-                return rec
-        approach = self._approach_rise(x) if terrain is not None else 0.0
-        best = None
-        trials = [(0.0, 0.0)]
-        if terrain is not None and self._edges.size:
-            trials += [(-0.2, 0.0), (0.2, 0.0), (-0.4, 0.05), (0.4, 0.0)]
-        # Apex-to-apex distance of the last hop (or one stride at the target speed).
-        stride = self._stride if self._stride is not None else max(0.3, 0.5 * g.target_speed)
-        v_here = self._stair_speed(x) if terrain is not None else g.target_speed
-        for dv, dy in trials:
-            vt = max(0.05, v_here + dv)
-            h = 0.0
-            lift = 0.0
-            for _ in range(4):  # landing height at the predicted foothold (fixed point)
-                yt = g.target_apex + dy + max(lift, approach)
-                res = self._solve(y, v, h, yt, vt)
-                fx = x + res.foot_x if math.isfinite(res.foot_x) else x
-                if terrain is None:
-                    break
-                h_new = self._height(fx) - base
-                # Stairs ahead: the apex after this landing must also clear the next rise.
-                lift_new = max(0.0, self._height(fx + stride) - base - h_new)
-                if abs(h_new - h) < 1e-6 and abs(lift_new - lift) < 1e-6:
-                    break
-                h, lift = h_new, lift_new
-            safe = (
-                self._foothold_ok(fx, res.alpha, base + h, (x, y + base, v))
-                if terrain is not None
-                else True
-            )
-            cand = (res, h, yt, vt, fx)
-            score = (not res.feasible, not safe)
-            if best is None or score < best[0]:
-                best = (score, cand)
-            if safe and res.feasible:
-                break
-        res, h, yt, vt, fx = best[1]
-        if not math.isfinite(res.predicted_apex):
-            # No touchdown angle gives a step at all (too slow for the targets): hop in
-            # place, the leg near vertical, with the energy for the target height.
-            res = self._hop_in_place(y, v, base, yt, x, res.message)
-            fx = x + res.foot_x
-            h = self._height(fx) - base if terrain is not None else 0.0
-        alpha, message, feasible = float(res.alpha), res.message, bool(res.feasible)
-        if best[0][1] and math.isfinite(alpha):
-            # No target gives a safe foothold: move the touchdown angle itself (the next
-            # apex then misses its target by a little; the next hop corrects it).
-            a2, fx2 = self._safe_alpha(x, y, v, base, alpha)
-            if a2 is not None:
-                alpha, fx, feasible = a2, fx2, False
-                h = float(terrain(fx)) - base
-                message = f"foothold moved off a stair edge (alpha {math.degrees(a2):.1f} deg)"
-        return HopRecord(
-            apex_time=float(o.time),
-            apex_x=x,
-            apex_height=y,
-            speed=v,
-            ground=base,
-            landing_ground=base + h,
-            target_apex=yt,
-            target_speed=vt,
-            alpha=alpha,
-            energy_input=float(res.energy_input),
-            predicted_apex=float(res.predicted_apex),
-            predicted_speed=float(res.predicted_speed),
-            fitted_apex=float(res.predicted_apex) + self.fit.height,
-            fitted_speed=float(res.predicted_speed) + self.fit.speed,
-            feasible=feasible,
-            message=message,
-            predicted_foothold_x=fx,
-        )
-
-    def _hop_in_place(self, y, v, base, yt, x, why):
-        """A near-vertical landing (at most :data:`HOP_IN_PLACE_ALPHA` ahead, up to 3 cm
-        behind when slow) with the stance energy that brings the next apex to ``yt``, as a
-        deadbeat-shaped decision (feasible=False)."""
-        # Raibert's foot placement: the neutral point v Ts / 2 ahead, shifted back by a
-        # gain times the speed shortfall so a slow hop speeds up (never backwards).
-        ts = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
-        vt = self._stair_speed(x) if self._terrain is not None else self.gains.target_speed
-        off = 0.5 * v * ts + RAIBERT_GAIN * (v - vt)
-        a = math.acos(min(max(off / self.leg.l0, -0.05), math.cos(HOP_IN_PLACE_ALPHA)))
-        h = 0.0
-        if self._terrain is not None:
-            h = self._height(x + self.leg.l0 * math.cos(a)) - base
-        sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
-        if sol is None:
-            e, r = 0.0, template_step(self.template, y, v, a, h, 0.0)
-        else:
-            e, r = sol
-        return RunningDeadbeat(
-            alpha=a,
-            rest_length_change=0.0,
-            energy_input=float(e),
-            predicted_apex=float(r.apex_height),
-            predicted_speed=float(r.speed),
-            feasible=False,
-            message=f"hopping in place ({why})",
-            foot_x=float(r.foot_x) if math.isfinite(r.foot_x) else self.leg.l0 * math.cos(a),
-        )
-
-    def _stair_speed(self, x: float) -> float:
-        """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
-        hop covers a whole number of treads: as many as keep the height change per hop
-        within MAX_RISE_PER_HOP (what the thrust powers, or removes, in one stance)."""
-        g = self.gains
-        e = self._edges
-        if not e.size:
-            return g.target_speed
-        near = np.nonzero((e > x - 0.5) & (e < x + APPROACH_SPAN))[0]
-        if not near.size:
-            return g.target_speed
-        i = int(near[0])
-        rise = abs(self._edge_side(e[i], 1) - self._edge_side(e[i], -1))
-        tread = float(e[i + 1] - e[i]) if i + 1 < e.size else math.inf
-        if not math.isfinite(tread) or tread > 1.5:
-            return g.target_speed
-        n = max(1, int(MAX_RISE_PER_HOP / max(rise, 1e-3)))
-        apex = g.target_apex + rise
-        flight = 2.0 * math.sqrt(2.0 * max(0.01, apex - self.leg.l0) / self.leg.gravity)
-        stance = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
-        return min(g.target_speed, n * tread / (flight + stance))
-
-    def _approach_rise(self, x: float) -> float:
-        """Rise (m) of the first stair edge within APPROACH_SPAN ahead of ``x`` when it goes
-        up (else 0): approaching stairs up, the apex is built up over the run-up (the
-        thrust adds only so much energy per stance) to the nominal apex plus that rise."""
-        e = self._edges
-        if not e.size:
-            return 0.0
-        ahead = e[(e > x) & (e < x + APPROACH_SPAN)]
-        if not ahead.size:
-            return 0.0
-        e0 = float(ahead[0])
-        rise = max(0.0, self._edge_side(e0, 1) - self._edge_side(e0, -1))
-        return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
-
-    def _edges_near(self, lo: float, hi: float) -> bool:
-        e = self._edges
-        return bool(e.size and np.any((e > lo) & (e < hi)))
-
-    def _stance_energy_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
-        (m) at maximum compression: the force limit times the upper spring's share of the
-        compression (the thrust acts on it from the bottom to liftoff)."""
-        lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return lp.thrust_force_limit * c1_b * self._efficiency
-
-    def _stance_removal_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) a pull of the thrust can remove (see _thrust_for):
-        k1 c1_b^2 / 4, c1_b the upper spring's share of the compression."""
-        lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return 0.25 * lp.k1 * c1_b * c1_b
-
-    def _energy_for_apex(self, y, v, alpha, h, target):
-        """Stance energy (J) that brings the next apex to ``target`` (m above the landing
-        ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
-        (the next apex grows almost linearly with the energy). Returns (energy, result) or
-        None."""
-        tp = self.template
-        mg = tp.mass * tp.gravity
-        e0 = tp.energy(h + target, v) - tp.energy(y, v)  # first guess: all energy to height
-        r0 = template_step(tp, y, v, alpha, h, e0)
-        if not r0.ok:
-            return None
-        e1 = e0 + mg * (target - r0.apex_height) * 1.5
-        r1 = template_step(tp, y, v, alpha, h, e1)
-        for _ in range(6):
-            if not r1.ok:
-                return None
-            if abs(r1.apex_height - target) < 2e-4:
-                return e1, r1
-            dy = r1.apex_height - r0.apex_height
-            if dy == 0.0:
-                return None
-            e2 = e1 + (target - r1.apex_height) * (e1 - e0) / dy
-            e0, r0 = e1, r1
-            e1 = e2
-            r1 = template_step(tp, y, v, alpha, h, e1)
-        return (e1, r1) if r1.ok and abs(r1.apex_height - target) < 2e-3 else None
-
-    def _energy_estimate_ok(self, y, v, a, h, yt) -> bool:
-        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
-        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
-        against the thrust limit times the upper spring's share of the compression a
-        vertical landing would reach."""
-        tp = self.template
-        need = tp.mass * tp.gravity * (h + yt - y)
-        drop = max(0.0, y - h - tp.rest_length * math.sin(a))
-        u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
-        st = tp.mass * tp.gravity / tp.stiffness
-        comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
-        lb = tp.rest_length - comp
-        v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
-        need += impact_loss(self.leg, v_td) + damping_loss(self.leg, tp, v_td, a)
-        if need >= 0.0:
-            return need <= 0.9 * self._stance_energy_limit(lb)
-        return -need <= 1.1 * self._stance_removal_limit(lb)
-
-    def _stair_candidates(self, x, y, v, base, fine: bool):
-        """Footholds on level treads ahead (a margin off every edge), each with the touchdown
-        angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
-        after it (the nominal apex plus the rise just ahead: room to clear it). A
-        generator of (foot x, alpha, relative ground, level, apex target, edge distance)."""
-        g = self.gains
-        t = self._terrain
-        tp = self.template
-        xs = np.arange(x + 0.02, x + STAIR_REACH, 0.005)
-        hs = np.asarray(t(xs), dtype=float)
-        cut = np.nonzero(np.abs(np.diff(hs)) > 1e-6)[0]
-        starts = np.concatenate(([0], cut + 1))
-        ends = np.concatenate((cut, [xs.size - 1]))
-        step = 0.01 if fine else 0.03
-        e = self._edges
-        for a_i, b_i in zip(starts, ends, strict=True):
-            lvl = float(hs[a_i])
-            lo = xs[a_i] + (g.nosing_margin if a_i > 0 else 0.0)
-            hi = xs[b_i] - (g.nosing_margin if b_i < xs.size - 1 else 0.0)
-            if hi < lo:
-                continue
-            h = lvl - base
-            for xf in np.arange(lo, hi + 1e-9, step):
-                xf = float(xf)
-                a = alpha_for_foot(tp, y, v, h, xf - x)
-                if not (math.isfinite(a) and 1.13 < a < 1.55):
-                    continue
-                ahead = np.asarray(t(np.linspace(xf, xf + NEXT_RISE_SPAN, 8)), dtype=float)
-                rise = max(0.0, float(ahead.max()) - lvl, self._approach_rise(xf))
-                if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
-                    continue
-                dist = float(np.min(np.abs(e - xf))) if e.size else 1.0
-                down = float(t(xf - 0.3)) > lvl + 1e-6  # just stepped down a riser
-                opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
-                for dy in opts:
-                    yt = g.target_apex + rise + dy
-                    if self._energy_estimate_ok(y, v, a, h, yt):
-                        yield (xf, a, h, lvl, yt, dist)
-
-    def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8):
-        """The candidates of :meth:`_stair_candidates` the thrust can power, with their
-        stance energy and template step: (score, foot x, alpha, relative ground, level,
-        apex target, energy, ApexResult); lower scores are better (next speed near the
-        target, foothold away from the edges, energy well within the thrust's reach).
-        ``energy_share``: the fraction of the thrust's estimated stance energy a plan may
-        use."""
-        vt = self._stair_speed(x)
-        for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine):
-            sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
-            if sol is None:
-                continue
-            e, r = sol
-            drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
-            v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
-            need = e + impact_loss(self.leg, v_td) + damping_loss(self.leg, self.template, v_td, a)
-            if need >= 0.0:
-                lim = self._stance_energy_limit(r.bottom_length)
-            else:
-                lim = self._stance_removal_limit(r.bottom_length)
-            if abs(need) > energy_share * lim:
-                continue
-            score = (
-                abs(r.speed + self.fit.speed - vt)
-                + 3.0 * max(0.0, 0.1 - dist)
-                + 0.5 * max(0.0, abs(need) / max(lim, 1e-9) - 0.5)
-                + 0.3 * max(0.0, yt - self.gains.target_apex)
-                + 1.0 * max(0.0, abs(r.speed + self.fit.speed - v) - 0.15)
-            )
-            yield (score, xf, a, h, lvl, yt, e, r)
-
-    def _plan_stairs(self, x: float, y: float, v: float, o) -> HopRecord | None:
-        """Foothold-first planning on stairs: every safe foothold on a tread fixes the
-        touchdown angle; the stance energy then sets the next apex height (the nominal apex
-        plus room for the next rise) and the next speed is what remains. The foothold whose
-        next speed is nearest the target (and which stays off the edges), among those the
-        thrust can power and from whose next apex another safe foothold exists, is taken."""
-        base = self._ground
-        scored = list(self._stair_options(x, y, v, base, fine=True))
-        if not scored:  # nothing within the thrust's comfortable range: use all it has
-            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=1.1))
-        if not scored:  # a safe foothold still beats a fall: the apex will fall short
-            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=math.inf))
-        if not scored:
-            return None
-        scored.sort(key=lambda c: c[0])
-        # Two-hop cost: this hop's score plus the best score of the hop after it (from the
-        # predicted next apex), so the strides line up with the treads a hop ahead.
-        pick, best = scored[0], math.inf
-        for c in scored[:LOOKAHEAD_CANDIDATES]:
-            r = c[7]
-            nxt = self._stair_options(
-                x + r.next_apex_x,
-                r.apex_height + self.fit.height,
-                max(0.0, r.speed + self.fit.speed),
-                c[4],
-                fine=False,
-            )
-            total = c[0] + min((n[0] for n in nxt), default=math.inf)
-            if total < best:
-                pick, best = c, total
-        _, xf, a, h, lvl, yt, e, r = pick
-        return HopRecord(
-            apex_time=float(o.time),
-            apex_x=x,
-            apex_height=y,
-            speed=v,
-            ground=base,
-            landing_ground=lvl,
-            target_apex=yt,
-            target_speed=float(r.speed + self.fit.speed),
-            alpha=float(a),
-            energy_input=float(e),
-            predicted_apex=float(r.apex_height),
-            predicted_speed=float(r.speed),
-            fitted_apex=float(r.apex_height) + self.fit.height,
-            fitted_speed=float(r.speed) + self.fit.speed,
-            feasible=True,
-            message="ok (stairs: foothold first)",
-            predicted_foothold_x=xf,
-        )
-
-    def _safe_alpha(self, x, y, v, base, alpha0, span=0.175, step=0.0044):
-        """The touchdown angle nearest ``alpha0`` (within ``span`` rad, in ``step`` rad) whose
-        ballistic foothold is safe."""
-        l0, grav = self.leg.l0, self.leg.gravity
-        t = self._terrain
-        for k in range(1, int(span / step) + 1):
-            for a in (alpha0 - k * step, alpha0 + k * step):
-                if not 0.2 < a < 1.55:
-                    continue
-                fx = x
-                for _ in range(3):
-                    drop = y - (float(t(fx)) - base) - l0 * math.sin(a)
-                    if drop <= 0.0:
-                        break
-                    fx = x + v * math.sqrt(2.0 * drop / grav) + l0 * math.cos(a)
-                else:
-                    if self._foothold_ok(fx, a, float(t(fx)), (x, y + base, v)):
-                        return a, fx
-        return None, None
-
-    def _solve(self, y, v, h, yt, vt):
-        # Ask the template for the target corrected by the fitted residual.
-        yt_c = yt - self.fit.height
-        vt_c = max(0.0, vt - self.fit.speed)
-        return self.deadbeat(self.template, y, v, h, yt_c, vt_c)
-
-    def _foothold_ok(self, fx: float, alpha: float, ground: float, apex=None) -> bool:
-        """Foothold ``fx`` (m) on ``ground`` (m) with the leg at ``alpha`` is safe: away from
-        every stair edge, the straight leg above the nosings it spans, and (given the apex
-        ``(x, z, vx)``) the foot's phase-III path above every edge it crosses."""
-        g = self.gains
-        e = self._edges
-        if e.size == 0:
-            return True
-        if np.min(np.abs(e - fx)) < g.nosing_margin:
-            return False
-        lp = self.leg
-        if apex is not None:
-            x0, z0, v = apex
-            reach = lp.l0 * math.cos(alpha)
-            for ex in e[(e > fx - 0.6) & (e < fx)]:
-                if v <= 0.0:
-                    break
-                tt = (ex - reach - x0) / v
-                if tt < 0.0:
-                    continue
-                foot_z = z0 - 0.5 * lp.gravity * tt * tt - lp.l0 * math.sin(alpha)
-                top = max(self._edge_side(ex, -1), self._edge_side(ex, 1))
-                if foot_z < top + g.leg_clearance:
-                    return False
-        # The straight leg must clear any edge between the hip and the foot at touchdown.
-        hip_x = fx - self.leg.l0 * math.cos(alpha)
-        between = e[(e > hip_x) & (e < fx)]
-        if between.size:
-            for ex in between:
-                top = max(self._edge_side(ex, -1), self._edge_side(ex, 1))
-                leg_z = ground + (fx - ex) * math.tan(alpha)
-                if leg_z < top + g.leg_clearance:
-                    return False
-        return True
