@@ -225,12 +225,14 @@ class PhaseController(StairsPlanner):
             self._edges = self._find_edges(o.terrain)
         else:
             self._edges = np.zeros(0)
-        fx, fz = self._foot_xz(o)
+        self._edge_list = self._edges.tolist()  # the same edges, for bisect in planning
         self._edge_cache: dict = {}
         self._table = None
+        self._table_np = None
         if o.terrain is not None:
             xs = np.arange(-5.0, 205.0, 0.005)
-            self._table = (-5.0, 200.0, np.asarray(o.terrain(xs), dtype=float).tolist())
+            self._table_np = np.asarray(o.terrain(xs), dtype=float)
+            self._table = (-5.0, 200.0, self._table_np.tolist())
         self._ground = float(o.terrain(o.body_pos[0])) if o.terrain is not None else 0.0
         self._landing = self._ground
         self._alpha = math.radians(75.0)

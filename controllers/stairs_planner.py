@@ -15,13 +15,14 @@ stair edge. :class:`StairsPlanner` is a mixin: it reads the controller's state
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from controllers.anchor_template import damping_loss, impact_loss, template_step
 from controllers.deadbeat_running import RunningDeadbeat
-from controllers.running_course import alpha_for_foot
 
 #: Footholds on stairs are searched this far (m) ahead of the apex.
 STAIR_REACH = 1.3
@@ -45,6 +46,80 @@ LOOKAHEAD_CANDIDATES = 15
 APPROACH_RESERVE = 0.2
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
 MAX_RISE_PER_HOP = 0.2
+#: Table cells whose two samples are equal are taken as level ground (exact on flat and
+#: stairs courses, whose features are far wider than the 5 mm cell); a query this close
+#: (in cells) to a sample, or in an unequal cell, asks the map itself.
+_CELL_EDGE = 1e-6
+
+
+@njit(cache=True)
+def _foot_offset(a: float, v: float, rel: float, l0: float, g: float) -> float:
+    return v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a)) / g, 0.0)) + l0 * math.cos(a)
+
+
+@njit(cache=True)
+def _alpha_for_foot(g: float, l0: float, rel: float, v: float, d: float) -> float:
+    """Touchdown angle (rad) that puts the foot ``d`` (m) ahead of the apex ``rel`` (m)
+    above the landing ground at speed ``v`` (m/s), NaN when out of reach: bit for bit
+    what :func:`controllers.running_course.alpha_for_foot` returns (the same offset
+    function and SciPy's Brent iteration, ``xtol`` 1e-14, ``rtol`` 1e-15, compiled)."""
+    if rel <= 0.0:
+        return math.nan
+    a_max = math.asin(min(rel / l0, 1.0)) - 1e-12
+    a_min = 1e-6
+    fpre = _foot_offset(a_min, v, rel, l0, g) - d
+    fcur = _foot_offset(a_max, v, rel, l0, g) - d
+    if fpre < 0.0 or fcur > 0.0:
+        return math.nan
+    xtol, rtol = 1e-14, 1e-15
+    xpre, xcur = a_min, a_max
+    xblk = fblk = spre = scur = 0.0
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    if (fpre < 0.0) == (fcur < 0.0):
+        return math.nan
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
+            xblk = xpre
+            fblk = fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2
+        sbis = (xblk - xcur) / 2
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = _foot_offset(xcur, v, rel, l0, g) - d
+    return xcur
 
 
 @dataclass
@@ -96,6 +171,38 @@ class StairsPlanner:
             return float(self._terrain(x))
         f = u - i
         return h[i] + f * (h[i + 1] - h[i])
+
+    def _map_heights(self, xs: np.ndarray) -> np.ndarray:
+        """Ground heights (m) at ``xs`` (m) as the map gives them: from the reset table
+        where a 5 mm cell is level (both samples equal), from the map elsewhere."""
+        tab = self._table_np
+        if tab is None:
+            return np.asarray(self._terrain(xs), dtype=float)
+        u = (xs + 5.0) * 200.0
+        i = u.astype(np.intp)
+        f = u - i
+        ok = (u >= 0.0) & (i < tab.size - 1)
+        i = np.where(ok, i, 0)
+        hs = tab[i]
+        ok &= (hs == tab[i + 1]) & (f > _CELL_EDGE) & (f < 1.0 - _CELL_EDGE)
+        if not ok.all():
+            bad = ~ok
+            hs[bad] = np.asarray(self._terrain(xs[bad]), dtype=float)
+        return hs
+
+    def _map_height(self, x: float) -> float:
+        """Ground height (m) at ``x`` (m) as the map gives it (see :meth:`_map_heights`)."""
+        tab = self._table
+        if tab is not None:
+            h = tab[2]
+            u = (x + 5.0) * 200.0
+            i = int(u)
+            f = u - i
+            if u >= 0.0 and i < len(h) - 1 and _CELL_EDGE < f < 1.0 - _CELL_EDGE:
+                hi = h[i]
+                if hi == h[i + 1]:
+                    return hi
+        return float(self._terrain(x))
 
     def _edge_side(self, ex: float, side: int) -> float:
         """Ground height (m) 1 cm before (side -1) or after (side +1) the stair edge at
@@ -230,10 +337,10 @@ class StairsPlanner:
         e = self._edges
         if not e.size:
             return g.target_speed
-        near = np.nonzero((e > x - 0.5) & (e < x + APPROACH_SPAN))[0]
-        if not near.size:
+        el = self._edge_list
+        i = bisect_right(el, x - 0.5)  # the first edge in (x - 0.5, x + APPROACH_SPAN)
+        if i >= len(el) or not el[i] < x + APPROACH_SPAN:
             return g.target_speed
-        i = int(near[0])
         rise = abs(self._edge_side(e[i], 1) - self._edge_side(e[i], -1))
         tread = float(e[i + 1] - e[i]) if i + 1 < e.size else math.inf
         if not math.isfinite(tread) or tread > 1.5:
@@ -248,15 +355,24 @@ class StairsPlanner:
         """Rise (m) of the first stair edge within APPROACH_SPAN ahead of ``x`` when it goes
         up (else 0): approaching stairs up, the apex is built up over the run-up (the
         thrust adds only so much energy per stance) to the nominal apex plus that rise."""
-        e = self._edges
-        if not e.size:
+        el = self._edge_list
+        i = bisect_right(el, x)  # the first edge in (x, x + APPROACH_SPAN)
+        if i >= len(el) or not el[i] < x + APPROACH_SPAN:
             return 0.0
-        ahead = e[(e > x) & (e < x + APPROACH_SPAN)]
-        if not ahead.size:
-            return 0.0
-        e0 = float(ahead[0])
+        e0 = el[i]
         rise = max(0.0, self._edge_side(e0, 1) - self._edge_side(e0, -1))
         return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
+
+    def _edge_distance(self, x: float) -> float:
+        """Distance (m) from ``x`` to the nearest stair edge (inf without edges)."""
+        el = self._edge_list
+        i = bisect_left(el, x)
+        d = math.inf
+        if i < len(el):
+            d = abs(el[i] - x)
+        if i > 0:
+            d = min(d, abs(el[i - 1] - x))
+        return d
 
     def _edges_near(self, lo: float, hi: float) -> bool:
         e = self._edges
@@ -328,10 +444,10 @@ class StairsPlanner:
         after it (the nominal apex plus the rise just ahead: room to clear it). A
         generator of (foot x, alpha, relative ground, level, apex target, edge distance)."""
         g = self.gains
-        t = self._terrain
         tp = self.template
+        grav, l0 = tp.gravity, tp.rest_length
         xs = np.arange(x + 0.02, x + STAIR_REACH, 0.005)
-        hs = np.asarray(t(xs), dtype=float)
+        hs = self._map_heights(xs)
         cut = np.nonzero(np.abs(np.diff(hs)) > 1e-6)[0]
         starts = np.concatenate(([0], cut + 1))
         ends = np.concatenate((cut, [xs.size - 1]))
@@ -344,32 +460,53 @@ class StairsPlanner:
             if hi < lo:
                 continue
             h = lvl - base
-            for xf in np.arange(lo, hi + 1e-9, step):
-                xf = float(xf)
-                a = alpha_for_foot(tp, y, v, h, xf - x)
+            rel = y - h
+            # Offsets at the angle limits: the offset falls with the angle, so a foothold
+            # outside (reach(1.55), reach(1.13)) cannot give an angle in (1.13, 1.55).
+            d_near = d_far = math.nan
+            if rel > 0.0:
+                d_near = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(1.55)) / grav, 0.0))
+                d_near += l0 * math.cos(1.55)
+                d_far = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(1.13)) / grav, 0.0))
+                d_far += l0 * math.cos(1.13)
+            for xf in np.arange(lo, hi + 1e-9, step).tolist():
+                d = xf - x
+                if not d_near - 1e-9 <= d <= d_far + 1e-9:
+                    continue
+                a = _alpha_for_foot(grav, l0, rel, v, d)
                 if not (math.isfinite(a) and 1.13 < a < 1.55):
                     continue
-                ahead = np.asarray(t(np.linspace(xf, xf + NEXT_RISE_SPAN, 8)), dtype=float)
-                rise = max(0.0, float(ahead.max()) - lvl, self._approach_rise(xf))
+                # The samples of np.linspace(xf, xf + NEXT_RISE_SPAN, 8), bit for bit.
+                xe = xf + NEXT_RISE_SPAN
+                sk = (xe - xf) / 7
+                top = max(self._map_height(xe), *(self._map_height(k * sk + xf) for k in range(7)))
+                rise = max(0.0, top - lvl, self._approach_rise(xf))
                 if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
                     continue
-                dist = float(np.min(np.abs(e - xf))) if e.size else 1.0
-                down = float(t(xf - 0.3)) > lvl + 1e-6  # just stepped down a riser
+                dist = self._edge_distance(xf) if e.size else 1.0
+                down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
                 opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
                 for dy in opts:
                     yt = g.target_apex + rise + dy
                     if self._energy_estimate_ok(y, v, a, h, yt):
                         yield (xf, a, h, lvl, yt, dist)
 
-    def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8):
+    def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None):
         """The candidates of :meth:`_stair_candidates` the thrust can power, with their
         stance energy and template step: (score, foot x, alpha, relative ground, level,
         apex target, energy, ApexResult); lower scores are better (next speed near the
         target, foothold away from the edges, energy well within the thrust's reach).
         ``energy_share``: the fraction of the thrust's estimated stance energy a plan may
-        use."""
+        use. ``bound``: None, or a one-item list: then only the least score matters, and
+        below ``bound[0]``; candidates whose edge and apex terms alone (a lower bound of
+        the score: the other terms are >= 0) reach it are skipped, and the bound falls to
+        each score yielded."""
         vt = self._stair_speed(x)
+        ta = self.gains.target_apex
         for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine):
+            if bound is not None:
+                if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
+                    continue
             sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
             if sol is None:
                 continue
@@ -390,6 +527,8 @@ class StairsPlanner:
                 + 0.3 * max(0.0, yt - self.gains.target_apex)
                 + 1.0 * max(0.0, abs(r.speed + self.fit.speed - v) - 0.15)
             )
+            if bound is not None:
+                bound[0] = min(bound[0], score)
             yield (score, xf, a, h, lvl, yt, e, r)
 
     def _plan_stairs(self, x: float, y: float, v: float, o) -> HopRecord | None:
@@ -411,13 +550,19 @@ class StairsPlanner:
         # predicted next apex), so the strides line up with the treads a hop ahead.
         pick, best = scored[0], math.inf
         for c in scored[:LOOKAHEAD_CANDIDATES]:
+            if c[0] >= best:  # scores are >= 0: no later (worse) candidate can win
+                break
             r = c[7]
+            # Only next hops that could make this total the best matter (a margin over
+            # round-off keeps every one that could).
+            room = best - c[0]
             nxt = self._stair_options(
                 x + r.next_apex_x,
                 r.apex_height + self.fit.height,
                 max(0.0, r.speed + self.fit.speed),
                 c[4],
                 fine=False,
+                bound=[room * (1.0 + 1e-12) + 1e-12],
             )
             total = c[0] + min((n[0] for n in nxt), default=math.inf)
             if total < best:
@@ -474,16 +619,17 @@ class StairsPlanner:
         every stair edge, the straight leg above the nosings it spans, and (given the apex
         ``(x, z, vx)``) the foot's phase-III path above every edge it crosses."""
         g = self.gains
-        e = self._edges
-        if e.size == 0:
+        el = self._edge_list
+        if not el:
             return True
-        if np.min(np.abs(e - fx)) < g.nosing_margin:
+        if self._edge_distance(fx) < g.nosing_margin:
             return False
         lp = self.leg
+        i_fx = bisect_left(el, fx)  # edges below fx: el[:i_fx]
         if apex is not None:
             x0, z0, v = apex
             reach = lp.l0 * math.cos(alpha)
-            for ex in e[(e > fx - 0.6) & (e < fx)]:
+            for ex in el[bisect_right(el, fx - 0.6) : i_fx]:
                 if v <= 0.0:
                     break
                 tt = (ex - reach - x0) / v
@@ -495,8 +641,8 @@ class StairsPlanner:
                     return False
         # The straight leg must clear any edge between the hip and the foot at touchdown.
         hip_x = fx - self.leg.l0 * math.cos(alpha)
-        between = e[(e > hip_x) & (e < fx)]
-        if between.size:
+        between = el[bisect_right(el, hip_x) : i_fx]
+        if between:
             for ex in between:
                 top = max(self._edge_side(ex, -1), self._edge_side(ex, 1))
                 leg_z = ground + (fx - ex) * math.tan(alpha)
