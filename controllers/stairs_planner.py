@@ -21,8 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from controllers.anchor_template import damping_loss, impact_loss, template_step
+from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass, template_step
 from controllers.deadbeat_running import RunningDeadbeat
+from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, OK, _result, apex_map_kernel
 
 #: Footholds on stairs are searched this far (m) ahead of the apex.
 STAIR_REACH = 1.3
@@ -120,6 +121,33 @@ def _alpha_for_foot(g: float, l0: float, rel: float, v: float, d: float) -> floa
             xcur += delta if sbis > 0 else -delta
         fcur = _foot_offset(xcur, v, rel, l0, g) - d
     return xcur
+
+
+@njit(cache=True)
+def _energy_secant(y, v, alpha, h, target, k, m, l0, g, dt, tmax):
+    """The secant iteration of :meth:`StairsPlanner._energy_for_apex` on the template's
+    kernel (the arithmetic of :func:`template_step` and ``SlipParams.energy``, compiled):
+    (found, energy, kernel result tuple)."""
+    mg = m * g
+    e0 = m * (g * (h + target) + 0.5 * v * v) - m * (g * y + 0.5 * v * v)
+    r0 = apex_map_kernel(y, v, alpha, h, 0.0, True, e0, k, m, l0, g, dt, tmax)
+    if int(r0[0]) != OK:
+        return False, e0, r0
+    e1 = e0 + mg * (target - r0[1]) * 1.5
+    r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
+    for _ in range(6):
+        if int(r1[0]) != OK:
+            return False, e1, r1
+        if abs(r1[1] - target) < 2e-4:
+            return True, e1, r1
+        dy = r1[1] - r0[1]
+        if dy == 0.0:
+            return False, e1, r1
+        e2 = e1 + (target - r1[1]) * (e1 - e0) / dy
+        e0, r0 = e1, r1
+        e1 = e2
+        r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
+    return int(r1[0]) == OK and abs(r1[1] - target) < 2e-3, e1, r1
 
 
 @dataclass
@@ -396,47 +424,68 @@ class StairsPlanner:
     def _energy_for_apex(self, y, v, alpha, h, target):
         """Stance energy (J) that brings the next apex to ``target`` (m above the landing
         ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
-        (the next apex grows almost linearly with the energy). Returns (energy, result) or
-        None."""
+        (the next apex grows almost linearly with the energy; :func:`_energy_secant`).
+        Returns (energy, result) or None."""
         tp = self.template
-        mg = tp.mass * tp.gravity
-        e0 = tp.energy(h + target, v) - tp.energy(y, v)  # first guess: all energy to height
-        r0 = template_step(tp, y, v, alpha, h, e0)
-        if not r0.ok:
-            return None
-        e1 = e0 + mg * (target - r0.apex_height) * 1.5
-        r1 = template_step(tp, y, v, alpha, h, e1)
-        for _ in range(6):
-            if not r1.ok:
-                return None
-            if abs(r1.apex_height - target) < 2e-4:
-                return e1, r1
-            dy = r1.apex_height - r0.apex_height
-            if dy == 0.0:
-                return None
-            e2 = e1 + (target - r1.apex_height) * (e1 - e0) / dy
-            e0, r0 = e1, r1
-            e1 = e2
-            r1 = template_step(tp, y, v, alpha, h, e1)
-        return (e1, r1) if r1.ok and abs(r1.apex_height - target) < 2e-3 else None
+        c = self._kernel_consts
+        if c is None or c[0] is not tp:
+            dt = tp.accurate_dt * CONTROL_DT_FACTOR
+            tmax = MAX_STANCE_HALF_PERIODS * math.pi / tp.omega
+            c = (tp, tp.stiffness, tp.mass, tp.rest_length, tp.gravity, dt, tmax)
+            self._kernel_consts = c
+        _, k, m, l0, g, dt, tmax = c
+        found, e, out = _energy_secant(
+            float(y), float(v), float(alpha), float(h), float(target), k, m, l0, g, dt, tmax
+        )
+        return (float(e), _result(out)) if found else None
 
-    def _energy_estimate_ok(self, y, v, a, h, yt) -> bool:
-        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
-        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
-        against the thrust limit times the upper spring's share of the compression a
-        vertical landing would reach."""
+    _kernel_consts = None
+
+    def _stance_losses(self, v_td: float, alpha: float) -> tuple[float, float]:
+        """(:func:`impact_loss`, :func:`damping_loss`) in J at touchdown speed ``v_td``
+        (m/s) and angle ``alpha`` (rad), the same arithmetic with the constants kept."""
+        c = self._loss_consts
+        if c is None or c[0] is not self.template:
+            leg, k = self.leg, self.template.stiffness
+            omega = math.sqrt(k / stance_mass(leg))
+            c_eff = leg.c1 * (k / leg.k1) ** 2 + leg.c2 * (k / leg.k2) ** 2
+            c = self._loss_consts = (self.template, float(leg.m3), omega, c_eff)
+        _, m3, omega, c_eff = c
+        u = v_td * math.sin(alpha)
+        return 0.5 * m3 * v_td * v_td, c_eff * (0.5 * u * u * math.pi / omega)
+
+    _loss_consts = None
+
+    def _energy_estimate(self, y, v, a, h):
+        """The parts of :meth:`_energy_estimate_ok` that do not depend on the apex target:
+        (expected losses, energy limit, removal limit) in J."""
         tp = self.template
-        need = tp.mass * tp.gravity * (h + yt - y)
         drop = max(0.0, y - h - tp.rest_length * math.sin(a))
         u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
         st = tp.mass * tp.gravity / tp.stiffness
         comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
         lb = tp.rest_length - comp
         v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
-        need += impact_loss(self.leg, v_td) + damping_loss(self.leg, tp, v_td, a)
+        imp, damp = self._stance_losses(v_td, a)
+        return (
+            imp + damp,
+            0.9 * self._stance_energy_limit(lb),
+            1.1 * self._stance_removal_limit(lb),
+        )
+
+    def _energy_estimate_ok(self, y, v, a, h, yt, parts=None) -> bool:
+        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
+        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
+        against the thrust limit times the upper spring's share of the compression a
+        vertical landing would reach. ``parts``: :meth:`_energy_estimate` of (y, v, a, h)
+        when known."""
+        tp = self.template
+        loss, lim_add, lim_rem = parts if parts is not None else self._energy_estimate(y, v, a, h)
+        need = tp.mass * tp.gravity * (h + yt - y)
+        need += loss
         if need >= 0.0:
-            return need <= 0.9 * self._stance_energy_limit(lb)
-        return -need <= 1.1 * self._stance_removal_limit(lb)
+            return need <= lim_add
+        return -need <= lim_rem
 
     def _stair_candidates(self, x, y, v, base, fine: bool):
         """Footholds on level treads ahead (a margin off every edge), each with the touchdown
@@ -486,9 +535,10 @@ class StairsPlanner:
                 dist = self._edge_distance(xf) if e.size else 1.0
                 down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
                 opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
+                parts = self._energy_estimate(y, v, a, h)
                 for dy in opts:
                     yt = g.target_apex + rise + dy
-                    if self._energy_estimate_ok(y, v, a, h, yt):
+                    if self._energy_estimate_ok(y, v, a, h, yt, parts):
                         yield (xf, a, h, lvl, yt, dist)
 
     def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None):
@@ -513,7 +563,8 @@ class StairsPlanner:
             e, r = sol
             drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
             v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
-            need = e + impact_loss(self.leg, v_td) + damping_loss(self.leg, self.template, v_td, a)
+            imp, damp = self._stance_losses(v_td, a)
+            need = e + imp + damp
             if need >= 0.0:
                 lim = self._stance_energy_limit(r.bottom_length)
             else:
