@@ -14,6 +14,7 @@ stair edge. :class:`StairsPlanner` is a mixin: it reads the controller's state
 
 from __future__ import annotations
 
+import heapq
 import math
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
@@ -487,12 +488,15 @@ class StairsPlanner:
             return need <= lim_add
         return -need <= lim_rem
 
-    def _stair_candidates(self, x, y, v, base, fine: bool):
+    def _stair_candidates(self, x, y, v, base, fine: bool, bound=None):
         """Footholds on level treads ahead (a margin off every edge), each with the touchdown
         angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
         after it (the nominal apex plus the rise just ahead: room to clear it). A
-        generator of (foot x, alpha, relative ground, level, apex target, edge distance)."""
+        generator of (foot x, alpha, relative ground, level, apex target, edge distance).
+        ``bound``: as in :meth:`_stair_options` (footholds whose score cannot fall below
+        it are left out early)."""
         g = self.gains
+        ta = g.target_apex
         tp = self.template
         grav, l0 = tp.gravity, tp.rest_length
         xs = np.arange(x + 0.02, x + STAIR_REACH, 0.005)
@@ -525,35 +529,45 @@ class StairsPlanner:
                 a = _alpha_for_foot(grav, l0, rel, v, d)
                 if not (math.isfinite(a) and 1.13 < a < 1.55):
                     continue
+                dist = self._edge_distance(xf) if e.size else 1.0
+                if bound is not None and 3.0 * max(0.0, 0.1 - dist) >= bound[0]:
+                    continue  # the edge term alone reaches the bound
                 # The samples of np.linspace(xf, xf + NEXT_RISE_SPAN, 8), bit for bit.
                 xe = xf + NEXT_RISE_SPAN
                 sk = (xe - xf) / 7
                 top = max(self._map_height(xe), *(self._map_height(k * sk + xf) for k in range(7)))
                 rise = max(0.0, top - lvl, self._approach_rise(xf))
-                if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
-                    continue
-                dist = self._edge_distance(xf) if e.size else 1.0
                 down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
                 opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
+                if bound is not None:
+                    # The score's lower bound (see _stair_options) at the lowest apex option.
+                    yt0 = g.target_apex + rise + opts[0]
+                    if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt0 - ta) >= bound[0]:
+                        continue
+                if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
+                    continue
                 parts = self._energy_estimate(y, v, a, h)
                 for dy in opts:
                     yt = g.target_apex + rise + dy
                     if self._energy_estimate_ok(y, v, a, h, yt, parts):
                         yield (xf, a, h, lvl, yt, dist)
 
-    def _stair_options(self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None):
+    def _stair_options(
+        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+    ):
         """The candidates of :meth:`_stair_candidates` the thrust can power, with their
         stance energy and template step: (score, foot x, alpha, relative ground, level,
         apex target, energy, ApexResult); lower scores are better (next speed near the
         target, foothold away from the edges, energy well within the thrust's reach).
         ``energy_share``: the fraction of the thrust's estimated stance energy a plan may
-        use. ``bound``: None, or a one-item list: then only the least score matters, and
-        below ``bound[0]``; candidates whose edge and apex terms alone (a lower bound of
-        the score: the other terms are >= 0) reach it are skipped, and the bound falls to
-        each score yielded."""
+        use. ``bound``: None, or a one-item list: then only the ``keep`` least scores
+        matter, and those below ``bound[0]``; candidates whose edge and apex terms alone (a
+        lower bound of the score: the other terms are >= 0) reach it are skipped, and the
+        bound falls to the ``keep``-th least score yielded."""
+        kept: list[float] = []  # -score of the keep least scores (a max-heap)
         vt = self._stair_speed(x)
         ta = self.gains.target_apex
-        for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine):
+        for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine, bound):
             if bound is not None:
                 if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
                     continue
@@ -579,7 +593,12 @@ class StairsPlanner:
                 + 1.0 * max(0.0, abs(r.speed + self.fit.speed - v) - 0.15)
             )
             if bound is not None:
-                bound[0] = min(bound[0], score)
+                if keep == 1:
+                    bound[0] = min(bound[0], score)
+                else:
+                    (heapq.heappush if len(kept) < keep else heapq.heappushpop)(kept, -score)
+                    if len(kept) == keep:
+                        bound[0] = min(bound[0], -kept[0])
             yield (score, xf, a, h, lvl, yt, e, r)
 
     def _plan_stairs(self, x: float, y: float, v: float, o) -> HopRecord | None:
@@ -589,7 +608,10 @@ class StairsPlanner:
         next speed is nearest the target (and which stays off the edges), among those the
         thrust can power and from whose next apex another safe foothold exists, is taken."""
         base = self._ground
-        scored = list(self._stair_options(x, y, v, base, fine=True))
+        # Only the LOOKAHEAD_CANDIDATES best are looked at: footholds that cannot be among
+        # them are skipped (see _stair_options).
+        n = LOOKAHEAD_CANDIDATES
+        scored = list(self._stair_options(x, y, v, base, fine=True, bound=[math.inf], keep=n))
         if not scored:  # nothing within the thrust's comfortable range: use all it has
             scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=1.1))
         if not scored:  # a safe foothold still beats a fall: the apex will fall short
