@@ -233,6 +233,11 @@ class PhaseController(StairsPlanner):
             xs = np.arange(-5.0, 205.0, 0.005)
             self._table_np = np.asarray(o.terrain(xs), dtype=float)
             self._table = (-5.0, 200.0, self._table_np.tolist())
+            # Last sample of the level run (equal samples) each sample belongs to.
+            breaks = np.nonzero(self._table_np[1:] != self._table_np[:-1])[0]
+            breaks = np.append(breaks, self._table_np.size - 1)
+            idx = np.arange(self._table_np.size)
+            self._run_end = breaks[np.searchsorted(breaks, idx)].tolist()
         self._ground = float(o.terrain(o.body_pos[0])) if o.terrain is not None else 0.0
         self._landing = self._ground
         self._alpha = math.radians(75.0)

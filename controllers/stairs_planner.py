@@ -219,6 +219,18 @@ class StairsPlanner:
             hs[bad] = np.asarray(self._terrain(xs[bad]), dtype=float)
         return hs
 
+    def _level_between(self, x0: float, x1: float) -> float | None:
+        """The ground height (m) on [x0, x1] (m) when the reset table is level over all
+        of it (every sample from the cell of ``x0`` to the cell of ``x1`` equal), else None."""
+        if self._table is None:
+            return None
+        i0 = int((x0 + 5.0) * 200.0)
+        i1 = int((x1 + 5.0) * 200.0) + 1
+        run_end = self._run_end
+        if x0 + 5.0 < 0.0 or i1 >= len(run_end) or run_end[i0] < i1:
+            return None
+        return self._table[2][i0]
+
     def _map_height(self, x: float) -> float:
         """Ground height (m) at ``x`` (m) as the map gives it (see :meth:`_map_heights`)."""
         tab = self._table
@@ -535,7 +547,11 @@ class StairsPlanner:
                 # The samples of np.linspace(xf, xf + NEXT_RISE_SPAN, 8), bit for bit.
                 xe = xf + NEXT_RISE_SPAN
                 sk = (xe - xf) / 7
-                top = max(self._map_height(xe), *(self._map_height(k * sk + xf) for k in range(7)))
+                top = self._level_between(xf, xe)
+                if top is None:
+                    top = max(
+                        self._map_height(xe), *(self._map_height(k * sk + xf) for k in range(7))
+                    )
                 rise = max(0.0, top - lvl, self._approach_rise(xf))
                 down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
                 opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
