@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from leg_sim.commands.common import print_json, to_jsonable
+from leg_sim.commands.common import print_json, real, to_jsonable
 from leg_sim.fileio import write_json
 from leg_sim.validation import InputError
 
@@ -16,7 +16,7 @@ HELP = "Hop the default course and write summary.json, hop_log.csv and hop.mp4 (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="out/demo", help="output folder")
-    parser.add_argument("--speed", type=float, default=1.0, help="target apex speed, m/s")
+    parser.add_argument("--speed", type=real, default=1.0, help="target apex speed, m/s")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 

@@ -41,6 +41,7 @@ STATUS_NAMES = {
     core.FRONT_LIFT: "front_leg_lifted",
     core.STALLED: "stalled",
     core.VLO_SKIPPED: "vlo_skipped",
+    core.ENERGY_TOO_LOW: "energy_too_low",
 }
 
 
@@ -236,7 +237,9 @@ def simulate_batch(
 
     Defaults follow the seed's procedure: fixed-step RK4 (``dt``), events tested per step,
     VLO interpolated. ``td_before_vlo`` and ``literal_fail`` switch the event definitions
-    for the sensitivity study. Results do not depend on the number of threads.
+    for the sensitivity study. Results do not depend on the number of threads. A start
+    whose energy is below the potential energy at y0 (no real speed; 736 points of the
+    seed's grid) is not simulated and gets the status "energy_too_low".
     """
     try:
         energy, alpha, y0, beta0 = np.broadcast_arrays(
@@ -254,6 +257,8 @@ def simulate_batch(
         raise InputError("alpha must lie in (0, pi/2) rad for every configuration.")
     if np.any((y0 <= 0) | (y0 >= params.rest_length)):
         raise InputError(f"y0 must lie in (0, {params.rest_length:g}) m for every configuration.")
+    if np.any(np.abs(beta0) >= math.pi / 2):
+        raise InputError("beta0 must lie in (-pi/2, pi/2) rad for every configuration.")
     strides = check_int("strides", strides, lo=1, hi=10_000)
     dt = check_real("dt", dt, lo=1e-7, hi=0.01)
     s, st, vlo = walker_batch.run_walker_batch(

@@ -16,6 +16,7 @@ from numba import njit, prange
 
 from leg_sim.templates.walker_core import (
     BACKWARDS,
+    ENERGY_TOO_LOW,
     FELL,
     FLIGHT,
     FRONT_LIFT,
@@ -117,7 +118,8 @@ def _fixed_lockstep(
     PH = np.zeros(n, dtype=np.int64)
     AFT = np.ones(n, dtype=np.bool_)
     NS = np.zeros(n, dtype=np.int64)
-    active = np.arange(n)
+    active = np.empty(n, dtype=np.int64)
+    n_act = 0
     for j in range(n):
         r = rows[j]
         a = alpha[r]
@@ -133,7 +135,12 @@ def _fixed_lockstep(
         vlo_out[r, 0, 2] = Y[j]
         vlo_out[r, 0, 3] = VX[j]
         vlo_out[r, 0, 4] = VY[j]
-    n_act = n
+        if v2 < 0.0:
+            strides_out[r] = 0
+            status_out[r] = ENERGY_TOO_LOW
+        else:
+            active[n_act] = j
+            n_act += 1
     l02 = l0 * l0
     while n_act > 0:
         w = 0

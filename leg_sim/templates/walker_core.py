@@ -29,6 +29,7 @@ FLIGHT = 3  # single-support stance leg longer than l0 (or y > l0 with literal_f
 FRONT_LIFT = 4  # in double support the front leg returned to l0 before the rear leg
 STALLED = 5  # no next VLO within max_time of simulated time
 VLO_SKIPPED = 6  # the CoM passed the new stance toe while still in double support
+ENERGY_TOO_LOW = 7  # E below the potential energy at y0: no real speed at the start
 
 # Event identifiers (internal).
 _EV_NONE = -1
@@ -197,6 +198,13 @@ def run_walker(
     td_dx = l0 * math.cos(alpha)
     v2 = 2.0 * (energy - 0.5 * stiffness * (l0 - y0) ** 2 - mass * g * y0) / mass
     v = math.sqrt(v2) if v2 > 0.0 else 0.0
+    if v2 < 0.0:
+        vlo_out[0, 0] = 0.0
+        vlo_out[0, 1] = 0.0
+        vlo_out[0, 2] = y0
+        vlo_out[0, 3] = 0.0
+        vlo_out[0, 4] = 0.0
+        return 0, ENERGY_TOO_LOW, 0
     x = 0.0
     y = y0
     vx = v * math.cos(beta0)

@@ -50,7 +50,8 @@ def simulate_batch_numpy(
     k_m = k / m
     y_td = l0 * np.sin(alpha)
     td_dx = l0 * np.cos(alpha)
-    v = np.sqrt(np.maximum(2.0 * (energy - 0.5 * k * (l0 - y0) ** 2 - m * g * y0) / m, 0.0))
+    v2 = 2.0 * (energy - 0.5 * k * (l0 - y0) ** 2 - m * g * y0) / m
+    v = np.sqrt(np.maximum(v2, 0.0))
 
     out_strides = np.zeros(n, dtype=np.int64)
     out_status = np.zeros(n, dtype=np.int64)
@@ -85,6 +86,7 @@ def simulate_batch_numpy(
             a[keep] for a in (double, xa, xb, after, ytd, tdx, live)
         )
 
+    finish(v2 < 0.0, core.ENERGY_TOO_LOW)  # no real speed at the start
     with np.errstate(all="ignore"):  # masked-out configurations may overflow
         while idx.size if compact else live.any():
             finish(live & (t - t_vlo > max_time), core.STALLED)
