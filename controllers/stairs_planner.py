@@ -42,6 +42,9 @@ STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
 #: The same on the way up: a higher apex lands harder, and the deeper compression lets
 #: the thrust add the energy of a whole rise in one stance.
 STAIR_APEX_UP = (0.06, 0.12, 0.2)
+#: Touchdown angles (rad) a stair foothold may be reached with.
+STAIR_ALPHA_MIN = 1.13
+STAIR_ALPHA_MAX = 1.57  # up to a near-vertical leg: hopping on the same tread when slow
 #: Stair footholds (best first) whose next hop is also evaluated.
 LOOKAHEAD_CANDIDATES = 15
 #: Extra apex height (m) built up before stairs up: an energy reserve for the climb.
@@ -500,13 +503,14 @@ class StairsPlanner:
             return need <= lim_add
         return -need <= lim_rem
 
-    def _stair_candidates(self, x, y, v, base, fine: bool, bound=None):
+    def _stair_candidates(self, x, y, v, base, fine: bool, bound=None, estimate: bool = True):
         """Footholds on level treads ahead (a margin off every edge), each with the touchdown
         angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
         after it (the nominal apex plus the rise just ahead: room to clear it). A
         generator of (foot x, alpha, relative ground, level, apex target, edge distance).
         ``bound``: as in :meth:`_stair_options` (footholds whose score cannot fall below
-        it are left out early)."""
+        it are left out early); ``estimate``: apply the cheap energy check
+        (:meth:`_energy_estimate_ok`)."""
         g = self.gains
         ta = g.target_apex
         tp = self.template
@@ -527,19 +531,20 @@ class StairsPlanner:
             h = lvl - base
             rel = y - h
             # Offsets at the angle limits: the offset falls with the angle, so a foothold
-            # outside (reach(1.55), reach(1.13)) cannot give an angle in (1.13, 1.55).
+            # outside the reach at STAIR_ALPHA_MAX and STAIR_ALPHA_MIN gives no angle in range.
             d_near = d_far = math.nan
             if rel > 0.0:
-                d_near = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(1.55)) / grav, 0.0))
-                d_near += l0 * math.cos(1.55)
-                d_far = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(1.13)) / grav, 0.0))
-                d_far += l0 * math.cos(1.13)
+                a_hi, a_lo = STAIR_ALPHA_MAX, STAIR_ALPHA_MIN
+                d_near = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a_hi)) / grav, 0.0))
+                d_near += l0 * math.cos(a_hi)
+                d_far = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a_lo)) / grav, 0.0))
+                d_far += l0 * math.cos(a_lo)
             for xf in np.arange(lo, hi + 1e-9, step).tolist():
                 d = xf - x
                 if not d_near - 1e-9 <= d <= d_far + 1e-9:
                     continue
                 a = _alpha_for_foot(grav, l0, rel, v, d)
-                if not (math.isfinite(a) and 1.13 < a < 1.55):
+                if not (math.isfinite(a) and STAIR_ALPHA_MIN < a < STAIR_ALPHA_MAX):
                     continue
                 dist = self._edge_distance(xf) if e.size else 1.0
                 if bound is not None and 3.0 * max(0.0, 0.1 - dist) >= bound[0]:
@@ -565,7 +570,7 @@ class StairsPlanner:
                 parts = self._energy_estimate(y, v, a, h)
                 for dy in opts:
                     yt = g.target_apex + rise + dy
-                    if self._energy_estimate_ok(y, v, a, h, yt, parts):
+                    if not estimate or self._energy_estimate_ok(y, v, a, h, yt, parts):
                         yield (xf, a, h, lvl, yt, dist)
 
     def _stair_options(
@@ -583,7 +588,9 @@ class StairsPlanner:
         kept: list[float] = []  # -score of the keep least scores (a max-heap)
         vt = self._stair_speed(x)
         ta = self.gains.target_apex
-        for xf, a, h, lvl, yt, dist in self._stair_candidates(x, y, v, base, fine, bound):
+        # The last resort (no energy bound) skips the cheap energy estimate as well.
+        cands = self._stair_candidates(x, y, v, base, fine, bound, math.isfinite(energy_share))
+        for xf, a, h, lvl, yt, dist in cands:
             if bound is not None:
                 if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
                     continue

@@ -37,11 +37,13 @@ def test_default_course_touchdown_angle_tracked_within_1_degree(default_run):
     assert default_run.summary["touchdown_angle_error_max_deg"] < 1.0
 
 
-def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser():
+@pytest.mark.parametrize("seed", [0, 2])
+def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     """Built-in stairs_human: 8 steps of 17 cm / 28 cm up, a landing, 8 down, one tread per
-    hop. Seed 0: the climb runs near the thrust's energy limit per stance, and other
-    noise seeds do not all complete (3 of 5 did when this was written)."""
-    run = hop("stairs_human", speed=1.0)
+    hop. The climb runs near the thrust's energy limit per stance and the stairs are run
+    slowly (about 0.4 m/s): noise seeds 0, 2, 3 and 4 complete, seed 1 hits a riser on the
+    way down when this was written (seed 2 used to fall back down the climb)."""
+    run = hop("stairs_human", speed=1.0, seed=seed)
     s = run.summary
     assert s["status"] == "completed", s["message"]
     assert s["max_step_climbed"] >= 0.17 - 1e-9
