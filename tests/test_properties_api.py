@@ -246,8 +246,9 @@ def _bad_map(kind: str, scale: float):
             return np.full_like(x, np.nan)
         if kind == "inf":
             return np.full_like(x, np.inf)
-        if kind == "huge":
-            return x * 1e300 + scale
+        if kind == "huge":  # overflows to inf on purpose
+            with np.errstate(over="ignore"):
+                return x * 1e300 + scale
         if kind == "constant":
             return np.full_like(x, scale)
         if kind == "identity":  # every point fixed: singular Newton matrix
