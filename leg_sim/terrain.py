@@ -85,7 +85,7 @@ from leg_sim.terrain_segments import (  # noqa: F401  (re-exported: the public A
     _where,
     rough_profile,
 )
-from leg_sim.validation import InputError
+from leg_sim.validation import InputError, check_int
 
 # --------------------------------------------------------------------------------------
 # Course
@@ -202,9 +202,10 @@ class Course:
             raise InputError(f"{p}: {exc}") from None
 
     def reseeded(self, seed: int) -> Course:
-        """A copy whose rough segment ``i`` uses seed ``seed + i``."""
+        """A copy whose rough segment ``i`` uses seed ``seed + i`` (``seed``: an integer >= 0)."""
+        seed = check_int("seed", seed, lo=0, hi=2**63 - 1)
         segs = [
-            replace(s, seed=int(seed) + i) if isinstance(s, Rough) else s
+            replace(s, seed=seed + i) if isinstance(s, Rough) else s
             for i, s in enumerate(self.segments)
         ]
         return Course(segs, self.name, self.description, self.run_up, self.run_out)
@@ -387,6 +388,7 @@ class Course:
         """Ground height (m) at ``x`` (m): the top of the built geometry (vectorised).
 
         At a riser exactly, the higher tread. Outside [-run_up, length + run_out]: the floor.
+        NaN in, NaN out (a position that is not known has no known ground).
         """
         xq = np.asarray(x, dtype=float)
         flat = xq.ravel()
@@ -404,6 +406,7 @@ class Course:
             if m.any():
                 z[m] = np.maximum(z[m], za + (zb - za) * (flat[m] - xa) / (xb - xa))
         z = np.maximum(z, self.floor)
+        z[np.isnan(flat)] = np.nan
         if xq.ndim == 0:
             return float(z[0])
         return z.reshape(xq.shape)

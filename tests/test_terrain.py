@@ -250,3 +250,12 @@ def test_course_objects_are_validated_too():
         Course([Flat(1.0), Stairs(rise=0.1, tread=0.0, count=2)])
     with pytest.raises(InputError, match="run_up"):
         Course([Flat(1.0)], run_up=-1.0)
+
+
+def test_height_of_an_unknown_position_is_unknown_and_seeds_must_be_integers():
+    course = load_course("default")
+    assert np.isnan(course.height(float("nan")))
+    z = course.height(np.array([0.0, np.nan, 3.2]))
+    assert z[0] == 0.0 and np.isnan(z[1]) and z[2] == pytest.approx(0.1)
+    with pytest.raises(InputError, match="seed"):
+        course.reseeded(2.5)
