@@ -231,7 +231,9 @@ class PhaseController(StairsPlanner):
         self._table_np = None
         if o.terrain is not None:
             xs = np.arange(-5.0, 205.0, 0.005)
+            self._table_x = xs
             self._table_np = np.asarray(o.terrain(xs), dtype=float)
+            self._steps = None  # the planner's per-cell step locations (found on demand)
             self._table = (-5.0, 200.0, self._table_np.tolist())
             # Last sample of the level run (equal samples) each sample belongs to.
             breaks = np.nonzero(self._table_np[1:] != self._table_np[:-1])[0]

@@ -218,9 +218,66 @@ class StairsPlanner:
         hs = tab[i]
         ok &= (hs == tab[i + 1]) & (f > _CELL_EDGE) & (f < 1.0 - _CELL_EDGE)
         if not ok.all():
-            bad = ~ok
-            hs[bad] = np.asarray(self._terrain(xs[bad]), dtype=float)
+            bad = np.nonzero(~ok)[0].tolist()
+            rest = []
+            for j in bad:
+                h = self._step_height(float(xs[j]))
+                if h is None:
+                    rest.append(j)
+                else:
+                    hs[j] = h
+            if rest:
+                hs[rest] = np.asarray(self._terrain(xs[rest]), dtype=float)
         return hs
+
+    def _step_height(self, x: float) -> float | None:
+        """Ground height (m) at ``x`` (m) in a table cell holding one clean step (level
+        cells on both sides), from the step's location found to the last bit at the first
+        query (a bisection of the map); None for any other cell."""
+        steps = self._steps
+        if steps is None:
+            steps = self._steps = {}
+        i = int((x + 5.0) * 200.0)
+        st = steps.get(i, 0)
+        if st == 0:
+            st = steps[i] = self._find_step(i)
+        if st is None:
+            return None
+        ga, a, b, gb, left, right = st
+        # a < b are adjacent floats: the left level on [cell start, a], the right one on
+        # [b, cell end].
+        if ga <= x <= a:
+            return left
+        if b <= x <= gb:
+            return right
+        return None
+
+    _steps = None
+
+    def _find_step(self, i: int):
+        h = self._table[2]
+        if i < 1 or i + 2 >= len(h):
+            return None
+        left, right = h[i], h[i + 1]
+        if left == right or h[i - 1] != left or h[i + 2] != right:
+            return None
+        t = self._terrain
+        ga, gb = float(self._table_x[i]), float(self._table_x[i + 1])
+        a, b = ga, gb
+        if float(t(a)) != left or float(t(b)) != right:
+            return None
+        for _ in range(80):
+            m = 0.5 * (a + b)
+            if m <= a or m >= b:
+                return ga, a, b, gb, left, right
+            hm = float(t(m))
+            if hm == left:
+                a = m
+            elif hm == right:
+                b = m
+            else:
+                return None  # not a clean step
+        return None
 
     def _level_between(self, x0: float, x1: float) -> float | None:
         """The ground height (m) on [x0, x1] (m) when the reset table is level over all
@@ -246,6 +303,9 @@ class StairsPlanner:
                 hi = h[i]
                 if hi == h[i + 1]:
                     return hi
+            st = self._step_height(x)
+            if st is not None:
+                return st
         return float(self._terrain(x))
 
     def _edge_side(self, ex: float, side: int) -> float:
