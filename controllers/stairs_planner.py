@@ -231,16 +231,14 @@ class StairsPlanner:
         return hs
 
     def _step_height(self, x: float) -> float | None:
-        """Ground height (m) at ``x`` (m) in a table cell holding one clean step (level
-        cells on both sides), from the step's location found to the last bit at the first
-        query (a bisection of the map); None for any other cell."""
+        """Ground height (m) at ``x`` (m) in a table cell holding one clean stair step
+        (level cells on both sides), from the step's location found to the last bit (a
+        bisection of the map for all such cells at the first query); None for any other
+        cell."""
         steps = self._steps
         if steps is None:
-            steps = self._steps = {}
-        i = int((x + 5.0) * 200.0)
-        st = steps.get(i, 0)
-        if st == 0:
-            st = steps[i] = self._find_step(i)
+            steps = self._steps = self._find_steps()
+        st = steps.get(int((x + 5.0) * 200.0))
         if st is None:
             return None
         ga, a, b, gb, left, right = st
@@ -254,30 +252,40 @@ class StairsPlanner:
 
     _steps = None
 
-    def _find_step(self, i: int):
-        h = self._table[2]
-        if i < 1 or i + 2 >= len(h):
-            return None
+    def _find_steps(self) -> dict:
+        """{cell: (cell start, a, b, cell end, left height, right height)} of every table
+        cell holding one clean step: the map gives the left level up to a and the right
+        one from b, a and b adjacent floats (m)."""
+        h = self._table_np
+        xs = self._table_x
+        i = np.nonzero(h[1:-2] != h[2:-1])[0] + 1  # cells (i, i + 1) with a change
+        i = i[(h[i - 1] == h[i]) & (h[i + 2] == h[i + 1])]
+        if not i.size:
+            return {}
         left, right = h[i], h[i + 1]
-        if left == right or h[i - 1] != left or h[i + 2] != right:
-            return None
+        a, b = xs[i].copy(), xs[i + 1].copy()
         t = self._terrain
-        ga, gb = float(self._table_x[i]), float(self._table_x[i + 1])
-        a, b = ga, gb
-        if float(t(a)) != left or float(t(b)) != right:
-            return None
+        ok = (np.asarray(t(a), dtype=float) == left) & (np.asarray(t(b), dtype=float) == right)
         for _ in range(80):
             m = 0.5 * (a + b)
-            if m <= a or m >= b:
-                return ga, a, b, gb, left, right
-            hm = float(t(m))
-            if hm == left:
-                a = m
-            elif hm == right:
-                b = m
-            else:
-                return None  # not a clean step
-        return None
+            live = ok & (m > a) & (m < b)
+            if not live.any():
+                break
+            hm = np.asarray(t(m[live]), dtype=float)
+            il = np.nonzero(live)[0]
+            to_left = hm == left[il]
+            to_right = hm == right[il]
+            ok[il[~(to_left | to_right)]] = False  # not a clean step
+            a[il[to_left]] = m[il[to_left]]
+            b[il[to_right]] = m[il[to_right]]
+        else:
+            ok &= ~((0.5 * (a + b) > a) & (0.5 * (a + b) < b))
+        out = {}
+        for k, c in enumerate(i.tolist()):
+            if ok[k]:
+                out[c] = (float(xs[c]), float(a[k]), float(b[k]), float(xs[c + 1]))
+                out[c] += (float(left[k]), float(right[k]))
+        return out
 
     def _level_between(self, x0: float, x1: float) -> float | None:
         """The ground height (m) on [x0, x1] (m) when the reset table is level over all
