@@ -6,10 +6,11 @@ template on level or rough ground (the landing height at the predicted foothold 
 by a fixed point, targets moved when the foothold is unsafe), and on stairs a
 foothold-first search: every safe foothold on a tread fixes the angle, the stance energy
 sets the next apex, and a two-hop cost picks among them. Ground heights come from the
-known course map (tables and per-edge caches built at reset), kept a margin off every
-stair edge. :class:`StairsPlanner` is a mixin: it reads the controller's state
-(``leg``, ``gains``, ``template``, ``fit``, ``deadbeat``, ``_terrain``, ``_edges``,
-``_ground``, ``_stride``, ``_efficiency``) and returns :class:`HopRecord` plans.
+known course map (:mod:`controllers.terrain_map`), kept a margin off every stair edge;
+the inner loops run compiled (:mod:`controllers.stairs_kernels`). :class:`StairsPlanner`
+is a mixin: it reads the controller's state (``leg``, ``gains``, ``template``, ``fit``,
+``deadbeat``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``, ``_efficiency``) and
+returns :class:`HopRecord` plans.
 """
 
 from __future__ import annotations
@@ -20,11 +21,12 @@ from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass, template_step
 from controllers.deadbeat_running import RunningDeadbeat
-from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, OK, _result, apex_map_kernel
+from controllers.stairs_kernels import _alpha_for_foot, _energy_secant
+from controllers.terrain_map import TerrainMap
+from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
 
 #: Footholds on stairs are searched this far (m) ahead of the apex.
 STAIR_REACH = 1.3
@@ -51,107 +53,6 @@ LOOKAHEAD_CANDIDATES = 15
 APPROACH_RESERVE = 0.2
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
 MAX_RISE_PER_HOP = 0.2
-#: Table cells whose two samples are equal are taken as level ground (exact on flat and
-#: stairs courses, whose features are far wider than the 5 mm cell); a query this close
-#: (in cells) to a sample, or in an unequal cell, asks the map itself.
-_CELL_EDGE = 1e-6
-
-
-@njit(cache=True)
-def _foot_offset(a: float, v: float, rel: float, l0: float, g: float) -> float:
-    return v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a)) / g, 0.0)) + l0 * math.cos(a)
-
-
-@njit(cache=True)
-def _alpha_for_foot(g: float, l0: float, rel: float, v: float, d: float) -> float:
-    """Touchdown angle (rad) that puts the foot ``d`` (m) ahead of the apex ``rel`` (m)
-    above the landing ground at speed ``v`` (m/s), NaN when out of reach: bit for bit
-    what :func:`controllers.running_course.alpha_for_foot` returns (the same offset
-    function and SciPy's Brent iteration, ``xtol`` 1e-14, ``rtol`` 1e-15, compiled)."""
-    if rel <= 0.0:
-        return math.nan
-    a_max = math.asin(min(rel / l0, 1.0)) - 1e-12
-    a_min = 1e-6
-    fpre = _foot_offset(a_min, v, rel, l0, g) - d
-    fcur = _foot_offset(a_max, v, rel, l0, g) - d
-    if fpre < 0.0 or fcur > 0.0:
-        return math.nan
-    xtol, rtol = 1e-14, 1e-15
-    xpre, xcur = a_min, a_max
-    xblk = fblk = spre = scur = 0.0
-    if fpre == 0.0:
-        return xpre
-    if fcur == 0.0:
-        return xcur
-    if (fpre < 0.0) == (fcur < 0.0):
-        return math.nan
-    for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
-            xblk = xpre
-            fblk = fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0.0 or abs(sbis) < delta:
-            return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
-        fcur = _foot_offset(xcur, v, rel, l0, g) - d
-    return xcur
-
-
-@njit(cache=True)
-def _energy_secant(y, v, alpha, h, target, k, m, l0, g, dt, tmax):
-    """The secant iteration of :meth:`StairsPlanner._energy_for_apex` on the template's
-    kernel (the arithmetic of :func:`template_step` and ``SlipParams.energy``, compiled):
-    (found, energy, kernel result tuple)."""
-    mg = m * g
-    e0 = m * (g * (h + target) + 0.5 * v * v) - m * (g * y + 0.5 * v * v)
-    r0 = apex_map_kernel(y, v, alpha, h, 0.0, True, e0, k, m, l0, g, dt, tmax)
-    if int(r0[0]) != OK:
-        return False, e0, r0
-    e1 = e0 + mg * (target - r0[1]) * 1.5
-    r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
-    for _ in range(6):
-        if int(r1[0]) != OK:
-            return False, e1, r1
-        if abs(r1[1] - target) < 2e-4:
-            return True, e1, r1
-        dy = r1[1] - r0[1]
-        if dy == 0.0:
-            return False, e1, r1
-        e2 = e1 + (target - r1[1]) * (e1 - e0) / dy
-        e0, r0 = e1, r1
-        e1 = e2
-        r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
-    return int(r1[0]) == OK and abs(r1[1] - target) < 2e-3, e1, r1
 
 
 @dataclass
@@ -186,151 +87,8 @@ class HopRecord:
     phases: list[str] = field(default_factory=list)
 
 
-class StairsPlanner:
+class StairsPlanner(TerrainMap):
     """Foothold planning mixed into :class:`controllers.phases.PhaseController` (module doc)."""
-
-    # ----------------------------------------------------------------- terrain map
-    def _height(self, x: float) -> float:
-        """Ground height (m) at ``x`` from the known map, looked up in a 5 mm table built at
-        reset (linear between samples; exact queries near stair edges use the map itself)."""
-        tab = self._table
-        if tab is None:
-            return float(self._terrain(x))
-        x0, inv, h = tab
-        u = (x - x0) * inv
-        i = int(u)
-        if i < 0 or i >= len(h) - 1:
-            return float(self._terrain(x))
-        f = u - i
-        return h[i] + f * (h[i + 1] - h[i])
-
-    def _map_heights(self, xs: np.ndarray) -> np.ndarray:
-        """Ground heights (m) at ``xs`` (m) as the map gives them: from the reset table
-        where a 5 mm cell is level (both samples equal), from the map elsewhere."""
-        tab = self._table_np
-        if tab is None:
-            return np.asarray(self._terrain(xs), dtype=float)
-        u = (xs + 5.0) * 200.0
-        i = u.astype(np.intp)
-        f = u - i
-        ok = (u >= 0.0) & (i < tab.size - 1)
-        i = np.where(ok, i, 0)
-        hs = tab[i]
-        ok &= (hs == tab[i + 1]) & (f > _CELL_EDGE) & (f < 1.0 - _CELL_EDGE)
-        if not ok.all():
-            bad = np.nonzero(~ok)[0].tolist()
-            rest = []
-            for j in bad:
-                h = self._step_height(float(xs[j]))
-                if h is None:
-                    rest.append(j)
-                else:
-                    hs[j] = h
-            if rest:
-                hs[rest] = np.asarray(self._terrain(xs[rest]), dtype=float)
-        return hs
-
-    def _step_height(self, x: float) -> float | None:
-        """Ground height (m) at ``x`` (m) in a table cell holding one clean stair step
-        (level cells on both sides), from the step's location found to the last bit (a
-        bisection of the map for all such cells at the first query); None for any other
-        cell."""
-        steps = self._steps
-        if steps is None:
-            steps = self._steps = self._find_steps()
-        st = steps.get(int((x + 5.0) * 200.0))
-        if st is None:
-            return None
-        ga, a, b, gb, left, right = st
-        # a < b are adjacent floats: the left level on [cell start, a], the right one on
-        # [b, cell end].
-        if ga <= x <= a:
-            return left
-        if b <= x <= gb:
-            return right
-        return None
-
-    _steps = None
-
-    def _find_steps(self) -> dict:
-        """{cell: (cell start, a, b, cell end, left height, right height)} of every table
-        cell holding one clean step: the map gives the left level up to a and the right
-        one from b, a and b adjacent floats (m)."""
-        h = self._table_np
-        xs = self._table_x
-        i = np.nonzero(h[1:-2] != h[2:-1])[0] + 1  # cells (i, i + 1) with a change
-        i = i[(h[i - 1] == h[i]) & (h[i + 2] == h[i + 1])]
-        if not i.size:
-            return {}
-        left, right = h[i], h[i + 1]
-        a, b = xs[i].copy(), xs[i + 1].copy()
-        t = self._terrain
-        ok = (np.asarray(t(a), dtype=float) == left) & (np.asarray(t(b), dtype=float) == right)
-        for _ in range(80):
-            m = 0.5 * (a + b)
-            live = ok & (m > a) & (m < b)
-            if not live.any():
-                break
-            hm = np.asarray(t(m[live]), dtype=float)
-            il = np.nonzero(live)[0]
-            to_left = hm == left[il]
-            to_right = hm == right[il]
-            ok[il[~(to_left | to_right)]] = False  # not a clean step
-            a[il[to_left]] = m[il[to_left]]
-            b[il[to_right]] = m[il[to_right]]
-        else:
-            ok &= ~((0.5 * (a + b) > a) & (0.5 * (a + b) < b))
-        out = {}
-        for k, c in enumerate(i.tolist()):
-            if ok[k]:
-                out[c] = (float(xs[c]), float(a[k]), float(b[k]), float(xs[c + 1]))
-                out[c] += (float(left[k]), float(right[k]))
-        return out
-
-    def _level_between(self, x0: float, x1: float) -> float | None:
-        """The ground height (m) on [x0, x1] (m) when the reset table is level over all
-        of it (every sample from the cell of ``x0`` to the cell of ``x1`` equal), else None."""
-        if self._table is None:
-            return None
-        i0 = int((x0 + 5.0) * 200.0)
-        i1 = int((x1 + 5.0) * 200.0) + 1
-        run_end = self._run_end
-        if x0 + 5.0 < 0.0 or i1 >= len(run_end) or run_end[i0] < i1:
-            return None
-        return self._table[2][i0]
-
-    def _map_height(self, x: float) -> float:
-        """Ground height (m) at ``x`` (m) as the map gives it (see :meth:`_map_heights`)."""
-        tab = self._table
-        if tab is not None:
-            h = tab[2]
-            u = (x + 5.0) * 200.0
-            i = int(u)
-            f = u - i
-            if u >= 0.0 and i < len(h) - 1 and _CELL_EDGE < f < 1.0 - _CELL_EDGE:
-                hi = h[i]
-                if hi == h[i + 1]:
-                    return hi
-            st = self._step_height(x)
-            if st is not None:
-                return st
-        return float(self._terrain(x))
-
-    def _edge_side(self, ex: float, side: int) -> float:
-        """Ground height (m) 1 cm before (side -1) or after (side +1) the stair edge at
-        ``ex``, from the map, remembered per edge."""
-        key = (float(ex), side)
-        h = self._edge_cache.get(key)
-        if h is None:
-            h = float(self._terrain(float(ex) + 0.01 * side))
-            self._edge_cache[key] = h
-        return h
-
-    def _find_edges(self, terrain) -> np.ndarray:
-        xs = np.arange(-2.0, 200.0, 0.005)
-        h = np.asarray(terrain(xs), dtype=float)
-        jump = np.abs(np.diff(h)) > 0.02
-        return 0.5 * (xs[1:][jump] + xs[:-1][jump])
 
     # ----------------------------------------------------------------- planning
     def _plan(self, x: float, y: float, v: float, o) -> HopRecord:
@@ -474,21 +232,6 @@ class StairsPlanner:
         e0 = el[i]
         rise = max(0.0, self._edge_side(e0, 1) - self._edge_side(e0, -1))
         return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
-
-    def _edge_distance(self, x: float) -> float:
-        """Distance (m) from ``x`` to the nearest stair edge (inf without edges)."""
-        el = self._edge_list
-        i = bisect_left(el, x)
-        d = math.inf
-        if i < len(el):
-            d = abs(el[i] - x)
-        if i > 0:
-            d = min(d, abs(el[i - 1] - x))
-        return d
-
-    def _edges_near(self, lo: float, hi: float) -> bool:
-        e = self._edges
-        return bool(e.size and np.any((e > lo) & (e < hi)))
 
     def _stance_energy_limit(self, bottom_length: float) -> float:
         """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
