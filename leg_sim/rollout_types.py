@@ -1,0 +1,205 @@
+"""Rollout interface types: the controller protocol, joint commands, observations,
+rollout settings, events and results (see :mod:`leg_sim.sim` for the loop).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+
+from leg_sim.validation import check_int, check_positive, check_real
+
+#: Leg joints a controller senses, in observation order.
+LEG_JOINTS = ("hip", "upper_spring", "knee", "lower_spring")
+#: Actuators in control-array order.
+ACTUATORS = ("hip", "knee", "thrust")
+STATUSES = ("completed", "fell", "diverged", "timeout", "hit_riser")
+
+_WARN_DIVERGE = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
+class Controller(Protocol):
+    """What :func:`rollout` needs from a controller."""
+
+    def reset(self, observation: Observation) -> None: ...
+
+    def act(self, observation: Observation) -> Mapping[str, float] | np.ndarray: ...
+
+
+class JointCommand:
+    """Set-points for the joint drives, in actuator order (:data:`ACTUATORS`).
+
+    Per actuator: ``force`` feed-forward in the actuator's control units (N m for hip and
+    knee, N for thrust, positive extending the leg), ``target`` the servo set-point in
+    joint coordinates (rad, m), ``kp`` (N m/rad or N/m) and ``kd`` (N m s/rad or N s/m)
+    the servo gains in joint coordinates (0 and 0: a pure force/torque). The drive's
+    output is limited to the actuator's ctrlrange. Mutate the arrays in place and call
+    :meth:`changed` (it bumps ``revision``) whenever a value changes.
+    """
+
+    __slots__ = ("force", "target", "kp", "kd", "revision")
+
+    def __init__(self, n: int = len(ACTUATORS)):
+        self.force = np.zeros(n)
+        self.target = np.zeros(n)
+        self.kp = np.zeros(n)
+        self.kd = np.zeros(n)
+        self.revision = 0
+
+    def changed(self) -> None:
+        self.revision += 1
+
+
+@dataclass
+class Observation:
+    """One sensor reading. Units: rad, rad/s, m, m/s, N, s.
+
+    ``joint_pos``/``joint_vel`` are in :data:`LEG_JOINTS` order; ``body_pos`` and
+    ``body_vel`` are the torso (hip) x and z; ``terrain`` is ``h(x)`` (m) or None.
+    """
+
+    time: float
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    foot_force: float
+    body_pos: np.ndarray
+    body_vel: np.ndarray
+    terrain: Callable[[Any], Any] | None
+
+    @property
+    def hip(self) -> float:
+        return float(self.joint_pos[0])
+
+    @property
+    def upper_spring(self) -> float:
+        return float(self.joint_pos[1])
+
+    @property
+    def knee(self) -> float:
+        return float(self.joint_pos[2])
+
+    @property
+    def lower_spring(self) -> float:
+        return float(self.joint_pos[3])
+
+    @property
+    def hip_rate(self) -> float:
+        return float(self.joint_vel[0])
+
+    @property
+    def knee_rate(self) -> float:
+        return float(self.joint_vel[2])
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    """Rollout settings.
+
+    ``max_time`` (s) of simulated time; ``control_substeps`` physics steps per
+    controller call (the controller runs at 1/(timestep*substeps) Hz, 200 Hz by
+    default; the joint servos run at every physics step);
+    ``log_every`` controller calls per log row (40 Hz rows by default);
+    ``interrupt_force`` (N): foot force at which a contact interrupt calls the
+    controller early (0 disables the interrupt); ``seed`` for sensor noise;
+    ``noise_angle`` (rad), ``noise_length`` (m), ``noise_rate`` (rad/s or m/s),
+    ``noise_force`` (N): standard deviations of the sensor noise;
+    ``fall_height`` (m): the hip below this height above the ground ends the run
+    as "fell"; ``riser_normal``: the foot touching a face whose normal has
+    |n_x| above this is a riser/nosing hit; ``touch_threshold`` (N) for the
+    touchdown/liftoff events, which need the new contact state to persist
+    ``debounce`` (s) (a foot bouncing at liftoff is one liftoff); ``end_x`` (m)
+    overrides the course end.
+    """
+
+    max_time: float = 30.0
+    control_substeps: int = 10
+    log_every: int = 5
+    seed: int = 0
+    noise_angle: float = 0.0
+    noise_length: float = 0.0
+    noise_rate: float = 0.0
+    noise_force: float = 0.0
+    fall_height: float = 0.5
+    riser_normal: float = 0.8
+    touch_threshold: float = 1.0
+    debounce: float = 0.004
+    end_x: float | None = None
+    interrupt_force: float = 20.0
+
+    def __post_init__(self):
+        check_real("max_time", self.max_time, lo=0.0, hi=1e5, lo_open=True)
+        check_int("control_substeps", self.control_substeps, lo=1, hi=1000)
+        check_int("log_every", self.log_every, lo=1, hi=1_000_000)
+        check_int("seed", self.seed, lo=0, hi=2**63 - 1)
+        for f in ("noise_angle", "noise_length", "noise_rate", "noise_force"):
+            check_real(f, getattr(self, f), lo=0.0, hi=1e3)
+        check_positive("fall_height", self.fall_height)
+        check_real("riser_normal", self.riser_normal, lo=0.0, hi=1.0, lo_open=True)
+        check_real("touch_threshold", self.touch_threshold, lo=0.0, hi=1e5)
+        check_real("debounce", self.debounce, lo=0.0, hi=1.0)
+        check_real("interrupt_force", self.interrupt_force, lo=0.0, hi=1e5)
+        if self.end_x is not None:
+            check_real("end_x", self.end_x)
+
+
+@dataclass(frozen=True)
+class Event:
+    """A detected event: ``kind``, ``time`` (s), torso ``x``/``z`` (m), foot x (m), and
+    ``vx``/``vz`` of the torso (m/s)."""
+
+    kind: str
+    time: float
+    x: float
+    z: float
+    foot_x: float
+    vx: float
+    vz: float
+
+
+@dataclass
+class RolloutResult:
+    """How a rollout ended and what it measured.
+
+    ``status`` in :data:`STATUSES`; ``end_time`` (s) and ``end_x`` (m, torso) where it
+    ended; ``message`` says why; ``events`` every :class:`Event` in order;
+    ``wall_time`` (s) and ``cpu_time`` (s, this process) of the loop; ``steps`` physics
+    steps taken; ``log_path`` the CSV if any.
+    """
+
+    status: str
+    end_time: float
+    end_x: float
+    start_x: float
+    message: str
+    events: list[Event] = field(default_factory=list)
+    wall_time: float = 0.0
+    cpu_time: float = 0.0
+    steps: int = 0
+    timestep: float = 0.0
+    log_path: Path | None = None
+
+    @property
+    def distance(self) -> float:
+        return self.end_x - self.start_x
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.end_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def of_kind(self, kind: str) -> list[Event]:
+        return [e for e in self.events if e.kind == kind]
+
+    @property
+    def hops(self) -> int:
+        return len(self.of_kind("liftoff"))
