@@ -251,6 +251,7 @@ class PhaseController(StairsPlanner):
         self._stride: float | None = None
         self._pending: HopRecord | None = None
         self._td_speed = 0.0
+        self._liftoff_vx = 0.0  # signed CoM speed at the last liftoff (m/s)
         self._liftoff_time = -math.inf
         self._planned = False
         self._efficiency = 1.0  #: fitted share of the thrust's work the stance keeps
@@ -443,6 +444,7 @@ class PhaseController(StairsPlanner):
         t_up = max(0.0, cvz) / grav
         z = cz + 0.5 * max(0.0, cvz) ** 2 / grav + self._hip_offset
         vx = max(0.0, cvx)
+        self._liftoff_vx = cvx
         x = float(o.body_pos[0]) + cvx * t_up
         prev = self._pending
         if prev is not None:

@@ -38,6 +38,8 @@ APPROACH_SPAN = 3.0
 HOP_IN_PLACE_ALPHA = math.radians(88.0)
 #: Foot shift (m per m/s of speed shortfall) of hopping in place.
 RAIBERT_GAIN = 0.1
+#: Furthest the foot may land behind the hip (fraction of l0) to brake a backward drift.
+BACKWARD_BRAKE_REACH = 0.3
 #: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
 #: remove only part of a rise's energy, so the apex may grow on the way down.
 STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
@@ -176,10 +178,15 @@ class StairsPlanner(TerrainMap):
         deadbeat-shaped decision (feasible=False)."""
         # Raibert's foot placement: the neutral point v Ts / 2 ahead, shifted back by a
         # gain times the speed shortfall so a slow hop speeds up (never backwards).
+        # Drifting backwards (the planner's speeds are clipped at 0), the neutral point is
+        # behind the hip: place the foot behind it, up to BACKWARD_BRAKE_REACH, to brake.
         ts = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
         vt = self._stair_speed(x) if self._terrain is not None else self.gains.target_speed
-        off = 0.5 * v * ts + RAIBERT_GAIN * (v - vt)
-        a = math.acos(min(max(off / self.leg.l0, -0.05), math.cos(HOP_IN_PLACE_ALPHA)))
+        back = getattr(self, "_liftoff_vx", 0.0) < 0.0
+        vs = self._liftoff_vx if back else v
+        off = 0.5 * vs * ts + RAIBERT_GAIN * (vs - vt)
+        lo = -BACKWARD_BRAKE_REACH if back else -0.05
+        a = math.acos(min(max(off / self.leg.l0, lo), math.cos(HOP_IN_PLACE_ALPHA)))
         h = 0.0
         if self._terrain is not None:
             h = self._height(x + self.leg.l0 * math.cos(a)) - base

@@ -114,3 +114,25 @@ def test_an_unseen_wall_ends_the_run_as_hit_riser_with_position(tmp_path):
     assert s["status"] == "hit_riser"
     assert 0.8 < s["end_x"] < 1.7  # stopped at the wall
     assert log.exists() and "hit_riser" in log.read_text()
+
+
+def test_a_noisy_estimate_that_stalls_on_stairs_does_not_drift_backwards_into_a_fall():
+    # Robustness-study trial: on 16.9 cm / 42 cm stairs with 2 mm / 0.01 m/s estimate noise
+    # the leg stalled near the top and then hopped backwards down the stairs into a fall;
+    # the foot is now placed behind the neutral point to brake a backward drift.
+    rise, tread = 0.16905296352456672, 0.4242615812104363
+    course = Course.from_dict(
+        {
+            "name": "stairs_16.9cm_42cm_x7",
+            "segment": [
+                {"kind": "flat", "length": 2.5},
+                {"kind": "stairs", "rise": rise, "tread": tread, "count": 7},
+                {"kind": "flat", "length": 1.5},
+                {"kind": "stairs", "rise": -rise, "tread": tread, "count": 7},
+                {"kind": "flat", "length": 3.0},
+            ],
+        }
+    )
+    run = hop(course, seed=4, config_overrides={"noise_length": 0.002, "noise_rate": 0.01})
+    assert run.summary["status"] == "completed", run.summary["message"]
+    assert run.summary["end_x"] > course.length
