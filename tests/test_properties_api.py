@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from _hypothesis import cfg
+from hypothesis import given
 from hypothesis import strategies as st
 
 from controllers.deadbeat import deadbeat_walk, running_deadbeat, walking_deadbeat
@@ -29,16 +30,6 @@ from leg_sim.templates.walker import (
     stride_map,
 )
 from leg_sim.validation import InputError
-
-
-def cfg(n: int):
-    return settings(
-        max_examples=n,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
-
 
 # Anything a user might pass for a number: edge floats, huge ints, text, None, containers.
 BAD = st.one_of(

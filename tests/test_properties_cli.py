@@ -17,19 +17,11 @@ import subprocess
 import sys
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from _hypothesis import cfg
+from hypothesis import given
 from hypothesis import strategies as st
 
 from leg_sim.cli import main
-
-
-def cfg(n: int):
-    return settings(
-        max_examples=n,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
 
 
 class Reached(Exception):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from leg_sim import terrain
@@ -24,17 +24,9 @@ try:
     from leg_sim.terrain import KINDS
 except ImportError:
     from leg_sim.terrain_segments import KINDS
+from _hypothesis import cfg
+
 from leg_sim.validation import InputError
-
-
-def cfg(n: int):
-    return settings(
-        max_examples=n,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    )
-
 
 ODD = st.one_of(
     st.just(float("nan")),
