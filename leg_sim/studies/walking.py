@@ -195,7 +195,8 @@ def run_walking_study(
 
     if config.sensitivity:
         t0 = time.perf_counter()
-        sens = wg.sensitivity(grid, params, dt=config.dt)
+        sens = wg.sensitivity(grid, params, dt=config.dt,
+                              design=fr if config.strides == 2 else None)  # fmt: skip
         write_csv(
             out / "sensitivity.csv",
             ["definition", "n_completed", "seed_n_completed"],

@@ -241,8 +241,14 @@ class SensitivityRow:
     status_counts: dict[str, int] = field(default_factory=dict)
 
 
-def sensitivity(grid: Grid, params: WalkerParams, dt: float = 1e-3) -> list[SensitivityRow]:
-    """The 2-stride count under DESIGN.md's definitions and two variants."""
+def sensitivity(
+    grid: Grid, params: WalkerParams, dt: float = 1e-3, design: FilterResult | None = None
+) -> list[SensitivityRow]:
+    """The 2-stride count under DESIGN.md's definitions and two variants.
+
+    ``design``: the 2-stride filter already run with DESIGN.md's definitions at ``dt``
+    (reused instead of running it again).
+    """
     rows = []
     for name, opts in (
         ("DESIGN.md (touchdown after VLO; fail when stance leg > l0)", {}),
@@ -250,7 +256,9 @@ def sensitivity(grid: Grid, params: WalkerParams, dt: float = 1e-3) -> list[Sens
         ("failure is the literal y > l0", {"literal_fail": True}),
         ("both variants", {"td_before_vlo": True, "literal_fail": True}),
     ):
-        fr = run_filter(grid, params, dt=dt, **opts)
+        fr = (
+            design if (design is not None and not opts) else run_filter(grid, params, dt=dt, **opts)
+        )
         rows.append(SensitivityRow(name, int(fr.completed.sum()), fr.status_counts()))
     return rows
 
