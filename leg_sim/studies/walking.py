@@ -160,7 +160,7 @@ def run_walking_study(
     rows = []
     table1 = []
     for e, a, y0, l1, l2, verdict in wg.SEED_TABLE_1:
-        i = wg.seed_grid_index(e, a, y0, params)
+        i = wg.seed_grid_index(e, a, y0, grid)
         # Table 1 rounds E, alpha and y0 to 3 decimals: analyse the grid point it names.
         p = wg.refine(params, grid.energy[i], grid.alpha[i], grid.y0[i])
         fp = p.fixed_point

@@ -263,9 +263,8 @@ def sensitivity(
     return rows
 
 
-def seed_grid_index(energy: float, alpha: float, y0: float, params: WalkerParams) -> int:
-    """Flat grid index of the grid point nearest to a Table 1 row (rounded to 3 decimals)."""
-    grid = seed_grid(params)
+def seed_grid_index(energy: float, alpha: float, y0: float, grid: Grid) -> int:
+    """Flat index of the grid point nearest to a Table 1 row (rounded to 3 decimals)."""
     d = (
         np.abs(grid.energy - energy) / 1.0 + np.abs(grid.alpha - alpha) / 0.01
         + np.abs(grid.y0 - y0) / 0.01
