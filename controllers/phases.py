@@ -255,6 +255,7 @@ class PhaseController(StairsPlanner):
         self._liftoff_time = -math.inf
         self._planned = False
         self._efficiency = 1.0  #: fitted share of the thrust's work the stance keeps
+        self._saturated = False  #: this stance asked the thrust for more than it has
         self._work = 0.0
         self._bottom_time = 0.0
         self._ramped = False
@@ -325,6 +326,10 @@ class PhaseController(StairsPlanner):
                 self._bottom = True
                 self._bottom_time = float(o.time)
                 self._thrust_full = self._thrust_for(c1)
+                rec = self._pending
+                if rec is not None:
+                    rec.thrust = self._thrust_full
+                    rec.saturated = self._saturated
             self._rate_prev = rate
             if self._bottom:
                 # Ramp the thrust in over THRUST_RAMP (about the knee mode's period) so the
@@ -379,10 +384,14 @@ class PhaseController(StairsPlanner):
         fitted efficiency is the stance energy asked for."""
         lim = self.leg.thrust_force_limit
         e = self._energy
+        self._saturated = False
         if c1_bottom < 1e-4:
+            self._saturated = e != 0.0
             return 0.0
         if e >= 0.0:
-            f = float(min(e / (self._efficiency * c1_bottom), lim))
+            f_ask = e / (self._efficiency * c1_bottom)
+            self._saturated = f_ask > lim
+            f = float(min(f_ask, lim))
             self._work = f * c1_bottom
             return f
         # Removing energy: a pull F holds the upper spring at F / k1 at liftoff, so its
@@ -390,6 +399,7 @@ class PhaseController(StairsPlanner):
         kc = self.leg.k1 * c1_bottom
         disc = kc * kc - 4.0 * self.leg.k1 * (-e)
         f = 0.5 * (kc - math.sqrt(disc)) if disc > 0.0 else 0.5 * kc
+        self._saturated = disc <= 0.0 or f > lim
         f = min(f, lim)
         self._work = -f * (c1_bottom - f / self.leg.k1)
         return -float(f)
@@ -456,6 +466,9 @@ class PhaseController(StairsPlanner):
             err = tp.energy(prev.ballistic_apex, vx) - tp.energy(
                 prev.predicted_apex, prev.predicted_speed
             )
+            # Saturated stances are learnt from too: the shortfall recurs on the next
+            # hops of a climb, so the residual anticipates it (tried without: fewer
+            # human-stairs seeds complete). The summary reports the error both ways.
             w = self._work
             if w > EFFICIENCY_MIN_WORK:
                 eta = min(1.2, max(0.5, (self._efficiency * w + err) / w))

@@ -36,6 +36,13 @@ NEXT_RISE_SPAN = 0.35
 APPROACH_SPAN = 3.0
 #: Touchdown angle (rad) of hopping in place when no step is found.
 HOP_IN_PLACE_ALPHA = math.radians(88.0)
+#: Largest touchdown angle (rad) a foothold moved off a stair edge may take: past the
+#: vertical the foot lands behind the hip, so a slow hop near a riser speeds up.
+SAFE_ALPHA_MAX = math.radians(100.0)
+#: Largest miss (m/s) of the next speed for which a moved foothold is chosen by speed
+#: rather than by nearness to the planned angle (a far behind-the-hip landing speeds up a
+#: slow hop to several times the stairs speed, and a climb then overshoots the treads).
+SAFE_SPEED_MISS = 0.4
 #: Foot shift (m per m/s of speed shortfall) of hopping in place.
 RAIBERT_GAIN = 0.1
 #: Furthest the foot may land behind the hip (fraction of l0) to brake a backward drift.
@@ -85,7 +92,8 @@ class HopRecord:
     measured_speed: float = math.nan
     ballistic_apex: float = math.nan  #: next apex predicted from the liftoff state (m)
     ballistic_speed: float = math.nan
-    thrust: float = 0.0
+    thrust: float = 0.0  #: thrust commanded from the bottom of stance (N)
+    saturated: bool = False  #: the stance asked the thrust for more than its limit
     phases: list[str] = field(default_factory=list)
 
 
@@ -137,21 +145,37 @@ class StairsPlanner(TerrainMap):
             if safe and res.feasible:
                 break
         res, h, yt, vt, fx = best[1]
+        unsafe = best[0][1]
         if not math.isfinite(res.predicted_apex):
             # No touchdown angle gives a step at all (too slow for the targets): hop in
             # place, the leg near vertical, with the energy for the target height.
             res = self._hop_in_place(y, v, base, yt, x, res.message)
             fx = x + res.foot_x
             h = self._height(fx) - base if terrain is not None else 0.0
+            unsafe = terrain is not None and not self._foothold_ok(
+                fx, res.alpha, base + h, (x, y + base, v)
+            )
         alpha, message, feasible = float(res.alpha), res.message, bool(res.feasible)
-        if best[0][1] and math.isfinite(alpha):
-            # No target gives a safe foothold: move the touchdown angle itself (the next
-            # apex then misses its target by a little; the next hop corrects it).
-            a2, fx2 = self._safe_alpha(x, y, v, base, alpha)
+        energy = float(res.energy_input)
+        pred_y, pred_v = float(res.predicted_apex), float(res.predicted_speed)
+        if unsafe and math.isfinite(alpha):
+            # No target gives a safe foothold: move the touchdown angle itself, and give
+            # that landing the stance energy for the apex target (its speed then differs;
+            # the next hop corrects it).
+            a2, fx2 = self._safe_alpha(
+                x, y, v, base, alpha, target=yt - self.fit.height, speed=v_here - self.fit.speed
+            )
             if a2 is not None:
                 alpha, fx, feasible = a2, fx2, False
                 h = float(terrain(fx)) - base
                 message = f"foothold moved off a stair edge (alpha {math.degrees(a2):.1f} deg)"
+                sol = self._energy_for_apex(y, v, a2, h, yt - self.fit.height)
+                if sol is not None:
+                    energy, r2 = sol
+                    pred_y, pred_v = float(r2.apex_height), float(r2.speed)
+                else:  # the template cannot reach the target from there: predict as is
+                    r2 = template_step(self.template, y, v, a2, h, energy)
+                    pred_y, pred_v = float(r2.apex_height), float(r2.speed)
         return HopRecord(
             apex_time=float(o.time),
             apex_x=x,
@@ -162,11 +186,11 @@ class StairsPlanner(TerrainMap):
             target_apex=yt,
             target_speed=vt,
             alpha=alpha,
-            energy_input=float(res.energy_input),
-            predicted_apex=float(res.predicted_apex),
-            predicted_speed=float(res.predicted_speed),
-            fitted_apex=float(res.predicted_apex) + self.fit.height,
-            fitted_speed=float(res.predicted_speed) + self.fit.speed,
+            energy_input=energy,
+            predicted_apex=pred_y,
+            predicted_speed=pred_v,
+            fitted_apex=pred_y + self.fit.height,
+            fitted_speed=pred_v + self.fit.speed,
             feasible=feasible,
             message=message,
             predicted_foothold_x=fx,
@@ -502,14 +526,20 @@ class StairsPlanner(TerrainMap):
             predicted_foothold_x=xf,
         )
 
-    def _safe_alpha(self, x, y, v, base, alpha0, span=0.175, step=0.0044):
-        """The touchdown angle nearest ``alpha0`` (within ``span`` rad, in ``step`` rad) whose
-        ballistic foothold is safe."""
+    def _safe_alpha(self, x, y, v, base, alpha0, span=0.175, step=0.0044, target=None, speed=None):
+        """A touchdown angle within ``span`` rad of ``alpha0`` (in ``step`` rad) whose
+        ballistic foothold is safe. Without ``target`` the nearest such angle; given the
+        apex ``target`` (m above the landing ground) and ``speed`` (m/s, the template's
+        target), the one from which the template reaches that apex moving forward with the
+        next speed nearest ``speed`` (ties: the nearer angle), else the nearest safe one.
+        Returns (alpha, foot x) or (None, None)."""
         l0, grav = self.leg.l0, self.leg.gravity
         t = self._terrain
+        nearest = (None, None)
+        best, best_err = (None, None), math.inf
         for k in range(1, int(span / step) + 1):
             for a in (alpha0 - k * step, alpha0 + k * step):
-                if not 0.2 < a < 1.55:
+                if not 0.2 < a < SAFE_ALPHA_MAX:
                     continue
                 fx = x
                 for _ in range(3):
@@ -518,9 +548,19 @@ class StairsPlanner(TerrainMap):
                         break
                     fx = x + v * math.sqrt(2.0 * drop / grav) + l0 * math.cos(a)
                 else:
-                    if self._foothold_ok(fx, a, float(t(fx)), (x, y + base, v)):
+                    ground = float(t(fx))
+                    if not self._foothold_ok(fx, a, ground, (x, y + base, v)):
+                        continue
+                    if target is None:
                         return a, fx
-        return None, None
+                    if nearest[0] is None:
+                        nearest = (a, fx)
+                    sol = self._energy_for_apex(y, v, a, ground - base, target)
+                    if sol is not None and sol[1].speed >= 0.0:
+                        err = abs(sol[1].speed - speed) if speed is not None else 0.0
+                        if err < best_err:
+                            best, best_err = (a, fx), err
+        return best if best_err <= SAFE_SPEED_MISS else nearest
 
     def _solve(self, y, v, h, yt, vt):
         # Ask the template for the target corrected by the fitted residual.

@@ -204,6 +204,9 @@ def summarize(res, ctl, course, *, target_apex: float, target_speed: float) -> d
     ta_v_raw = [h.measured_speed - h.predicted_speed for h in hops]
     ta_h_fit = [h.measured_apex - h.fitted_apex for h in hops[1:]]
     ta_v_fit = [h.measured_speed - h.fitted_speed for h in hops[1:]]
+    # Hops whose stance asked the thrust for more than its limit: the template was given
+    # an energy input the leg could not deliver, so their error is the actuator's.
+    delivered = [h for h in hops[1:] if not h.saturated]
     return {
         "status": res.status,
         "message": res.message,
@@ -234,6 +237,11 @@ def summarize(res, ctl, course, *, target_apex: float, target_speed: float) -> d
             "raw_speed": _stats(ta_v_raw),
             "fitted_height": _stats(ta_h_fit),
             "fitted_speed": _stats(ta_v_fit),
+            "fitted_height_delivered": _stats([h.measured_apex - h.fitted_apex for h in delivered]),
+            "fitted_speed_delivered": _stats(
+                [h.measured_speed - h.fitted_speed for h in delivered]
+            ),
+            "saturated_hops": sum(1 for h in ctl.hops if h.saturated),
         },
         "infeasible_plans": sum(1 for h in ctl.hops if not h.feasible),
         "log": str(res.log_path) if res.log_path is not None else None,

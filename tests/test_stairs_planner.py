@@ -1,0 +1,62 @@
+"""The stairs planner's fallbacks (controllers.stairs_planner): a slow hop next to a riser
+keeps its foot off the stair edges, and every plan's prediction is the template's own
+step for the angle and energy the plan commands."""
+
+from __future__ import annotations
+
+import math
+import types
+
+import pytest
+
+from controllers.anchor_template import template_step
+from leg_sim.commands.hop import hop
+
+RISE = 0.17  # m, the built-in stairs_human course
+
+
+@pytest.fixture(scope="module")
+def human_stairs_controller():
+    """A controller reset on the known stairs_human course (8 x 17 cm / 28 cm up and down)."""
+    return hop("stairs_human", speed=1.0, max_time=0.05).controller
+
+
+# Apex states (x m, height above the tread m, speed m/s, tread level) met in noisy
+# rollouts: the leg stalled a few cm before the top riser (x = 4.955 m) or near a riser
+# on the way down (x = 8.42 m), where the neutral foothold lies on the edge.
+SLOW_BY_A_RISER = [
+    (4.936, 1.512, 0.11, 7),
+    (4.930, 1.500, 0.05, 7),
+    (4.920, 1.520, 0.00, 7),
+    (8.390, 1.120, 0.13, 2),
+]
+
+
+@pytest.mark.parametrize("x, y, v, level", SLOW_BY_A_RISER)
+def test_a_slow_hop_by_a_riser_lands_off_the_stair_edges_moving_forward(
+    human_stairs_controller, x, y, v, level
+):
+    c = human_stairs_controller
+    c._ground = level * RISE
+    rec = c._plan(x, y, v, types.SimpleNamespace(time=0.0))
+    assert c._edge_distance(rec.predicted_foothold_x) >= c.gains.nosing_margin
+    assert rec.predicted_speed >= 0.0, rec.message
+
+
+@pytest.mark.parametrize("course", ["stairs_human", "default"])
+def test_every_plan_predicts_the_template_step_of_its_own_angle_and_energy(course):
+    """The template-anchor figures compare MuJoCo's apex with the template's for the inputs
+    the controller actually commanded, also where a plan moved its foothold."""
+    run = hop(course, speed=1.0, seed=0)
+    c = run.controller
+    checked = 0
+    for h in c.hops:
+        if not math.isfinite(h.predicted_apex):
+            continue
+        step = template_step(
+            c.template, h.apex_height, h.speed, h.alpha, h.landing_ground - h.ground, h.energy_input
+        )
+        assert step.apex_height == pytest.approx(h.predicted_apex, abs=1e-6), h.message
+        assert step.speed == pytest.approx(h.predicted_speed, abs=1e-6), h.message
+        checked += 1
+    assert checked >= 30
