@@ -243,11 +243,17 @@ def rollout(
         events.append(ev)
         pending.append(ev.kind)
 
+    # The drive forces as a view when the leg's actuators are the model's first ones (the
+    # robot file's order), else gathered per row.
+    nu = len(act_list)
+    act_force = d.actuator_force
+    forces_view = act_force[:nu] if act_list == list(range(nu)) else None
+
     def log_row(phase: str) -> None:
         row[0] = d.time
         row[1 : 1 + nq] = qpos
         row[1 + nq : 1 + nq + nv] = qvel
-        row[1 + nq + nv :] = d.actuator_force[act_ids]
+        row[1 + nq + nv :] = forces_view if forces_view is not None else act_force[act_ids]
         if writer is not None:
             writer.write(row, phase, ";".join(pending))
         if record_qpos:
@@ -341,7 +347,8 @@ def rollout(
             # --- events -------------------------------------------------------
             # MuJoCo resets the state after a bad-state warning (time jumps back); other
             # divergence warnings are polled every 8 control calls.
-            if d.time < t_before or (
+            t = d.time
+            if t < t_before or (
                 not calls & 7
                 and wnum[wsel[0]] + wnum[wsel[1]] + wnum[wsel[2]] + wnum[wsel[3]] != warn0_sum
             ):
@@ -361,9 +368,9 @@ def rollout(
             vz = sd[vz_adr]
             if touch != in_contact:  # debounced: the new state must persist
                 if change_since is None:
-                    change_since = d.time
+                    change_since = t
                     change_event = snapshot("touchdown" if touch else "liftoff")
-                if d.time - change_since >= debounce:
+                if t - change_since >= debounce:
                     in_contact = touch
                     event(change_event)
                     change_since = None
@@ -401,12 +408,12 @@ def rollout(
                 event(snapshot("completed"))
                 status, message = "completed", f"reached the course end x = {end_x:g} m"
                 break
-            if d.time >= t_end:
+            if t >= t_end:
                 event(snapshot("timeout"))
                 break
-            if progress is not None and d.time >= next_progress:
-                progress(float(d.time))
-                next_progress = float(d.time) + 0.1
+            if progress is not None and t >= next_progress:
+                progress(float(t))
+                next_progress = float(t) + 0.1
         if diverged_at is None:
             log_row(phase_of(controller, "phase", ""))
         else:
