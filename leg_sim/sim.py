@@ -267,7 +267,8 @@ def rollout(
     k = cfg.control_substeps
     dt = float(m.opt.timestep)
     tick = k * dt
-    in_contact = sd[touch_adr] > thr
+    # Python bools: comparing two numpy bools costs about a microsecond per call.
+    in_contact = bool(sd[touch_adr] > thr)
     change_since: float | None = None
     change_event: Event | None = None
     debounce = cfg.debounce
@@ -364,7 +365,7 @@ def rollout(
                     message = "the state became NaN or Inf"
                 diverged_at = (float(t_before), float(x_before))  # MuJoCo reset the state
                 break
-            touch = sd[touch_adr] > thr
+            touch = bool(sd[touch_adr] > thr)
             vz = sd[vz_adr]
             if touch != in_contact:  # debounced: the new state must persist
                 if change_since is None:

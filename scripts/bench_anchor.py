@@ -1,9 +1,11 @@
 """Benchmark: closed-loop rollout vs bare mj_step, and rendering vs bare mujoco.Renderer.
 
-Prints steps/s of the closed-loop hop (controller + events + log) against bare
-``mj_step`` on the same compiled model in the same run (target >= 75 %), the real-time
-factor, and video frames/s (render + H.264 encode) against bare ``Renderer`` frames/s at
-the same resolution (target >= 80 %). Usage: ``python scripts/bench_anchor.py [--no-render]``.
+Prints steps/s of the closed-loop hop (controller + events; and again with the CSV log
+written) against bare ``mj_step`` on the same compiled model over the same states in the
+same run (target >= 75 %), on flat ground and the two built-in stairs courses, the
+real-time factor, and video frames/s (render + H.264 encode) against bare ``Renderer``
+frames/s at the same resolution (target >= 80 %).
+Usage: ``python scripts/bench_anchor.py [--no-render] [--course NAME]``.
 """
 
 from __future__ import annotations
@@ -52,76 +54,110 @@ def bare_replay_rate(
     return n / total
 
 
+def measure(course, speed: float, max_time: float | None, repeats: int, record: bool) -> dict:
+    """Closed-loop steps/s (with and without the CSV log) against bare ``mj_step`` over the
+    same states, best of ``repeats`` interleaved runs; ``record`` keeps the first run's
+    frames (``result["frames"]``) and model for the render benchmark."""
+    from leg_sim.commands.hop import hop
+    from leg_sim.log import read_log
+    from leg_sim.sim import RolloutConfig
+
+    cfg = RolloutConfig()
+    hop(course, speed=speed, max_time=1.0)  # warm-up: numba caches, imports
+    rates: dict[str, list[float]] = {k: [] for k in ("closed", "logged", "bare", "batched", "wall")}
+    rows_k = cfg.control_substeps * cfg.log_every
+    first = None
+    for rep in range(repeats):  # interleaved, best of n: robust to a busy machine
+        # The rollout is deterministic, so the unlogged run steps the states the log holds.
+        plain = hop(course, speed=speed, max_time=max_time, record_qpos=record and rep == 0)
+        with tempfile.TemporaryDirectory() as tmp:
+            run = hop(course, speed=speed, max_time=max_time, log_path=Path(tmp) / "log.csv")
+            log = read_log(Path(tmp) / "log.csv")
+        if plain.result.steps != run.result.steps:
+            raise RuntimeError("logged and unlogged rollouts differ: not deterministic")
+        if first is None:
+            first = plain
+        m = run.physics.model.ptr
+        rates["closed"].append(plain.result.steps / plain.result.cpu_time)
+        rates["wall"].append(plain.result.steps / plain.result.wall_time)
+        rates["logged"].append(run.result.steps / run.result.cpu_time)
+        rates["bare"].append(bare_replay_rate(m, log, rows_k, nstep=1))
+        rates["batched"].append(bare_replay_rate(m, log, rows_k, nstep=rows_k))
+    best = {k: max(v) for k, v in rates.items()}
+    res = first.result
+    closed, bare = best["closed"], best["bare"]
+    return {
+        "course": getattr(course, "name", "course"),
+        "speed": speed,
+        "status": res.status,
+        "closed_loop_steps_per_s": closed,
+        "closed_loop_logged_steps_per_s": best["logged"],
+        "bare_mj_step_per_s": bare,
+        "bare_mj_step_batched_per_s": best["batched"],
+        "closed_loop_ratio": closed / bare,
+        "closed_loop_logged_ratio": best["logged"] / bare,
+        "closed_loop_ratio_vs_batched": closed / best["batched"],
+        "real_time_factor": closed * res.timestep,
+        "real_time_factor_wall": best["wall"] * res.timestep,
+        "repeats": repeats,
+        "control_rate_hz": 1.0 / (res.timestep * cfg.control_substeps),
+        "physics_rate_hz": 1.0 / res.timestep,
+        "frames": getattr(res, "frames", None),
+        "model": first.physics.model.ptr,
+    }
+
+
+def _report(r: dict) -> None:
+    print(
+        f"{r['course']} at {r['speed']:g} m/s ({r['status']}): closed loop "
+        f"{r['closed_loop_steps_per_s']:,.0f} steps/s vs bare mj_step "
+        f"{r['bare_mj_step_per_s']:,.0f} steps/s (one call per step): ratio "
+        f"{r['closed_loop_ratio']:.2f} (target >= 0.75); with the CSV log "
+        f"{r['closed_loop_logged_ratio']:.2f}; vs bare mj_step(nstep=50) "
+        f"{r['closed_loop_ratio_vs_batched']:.2f}; real-time factor "
+        f"{r['real_time_factor']:.1f} (CPU time; {r['real_time_factor_wall']:.1f} by wall "
+        f"clock; best of {r['repeats']} interleaved runs); controller at "
+        f"{r['control_rate_hz']:g} Hz, servos and physics at {r['physics_rate_hz']:g} Hz",
+        flush=True,
+    )
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sim-time", type=float, default=10.0)
+    ap.add_argument("--sim-time", type=float, default=10.0, help="flat run length, s")
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument(
         "--course",
         default=None,
-        help="built-in course name or TOML (default: 50 m flat at 2 m/s; courses run at 1 m/s)",
+        help="one built-in course name or TOML (default: 50 m flat at 2 m/s, then the "
+        "default and stairs_human courses at 1 m/s)",
     )
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     args = ap.parse_args(argv)
 
-    from leg_sim.commands.hop import hop
-    from leg_sim.log import read_log
-    from leg_sim.sim import RolloutConfig
     from leg_sim.terrain import Course, Flat, load_course
 
-    course = Course([Flat(length=50.0)], name="flat") if args.course is None else None
-    speed = 2.0
-    if course is None:
-        course, speed = load_course(args.course), 1.0
-    cfg = RolloutConfig()
-    hop(course, speed=speed, max_time=1.0)  # warm-up: numba caches, imports
-    closed_rates, bare_rates, batched_rates, wall_rates = [], [], [], []
-    rows_k = cfg.control_substeps * cfg.log_every
-    for rep in range(args.repeats):  # interleaved, best of n: robust to a busy machine
-        with tempfile.TemporaryDirectory() as tmp:
-            run = hop(
-                course,
-                speed=speed,
-                max_time=args.sim_time if args.course is None else None,
-                log_path=Path(tmp) / "log.csv",
-                record_qpos=not args.no_render and rep == 0,
-            )
-            log = read_log(Path(tmp) / "log.csv")
-        if rep == 0:
-            res0 = run.result
-            frames = getattr(run.result, "frames", None)
-        m = run.physics.model.ptr
-        closed_rates.append(run.result.steps / run.result.cpu_time)
-        wall_rates.append(run.result.steps / run.result.wall_time)
-        bare_rates.append(bare_replay_rate(m, log, rows_k, nstep=1))
-        batched_rates.append(bare_replay_rate(m, log, rows_k, nstep=rows_k))
-    res = res0
-    closed, bare, batched = max(closed_rates), max(bare_rates), max(batched_rates)
-    rate = 1.0 / (res.timestep * cfg.control_substeps)
-    out = {
-        "closed_loop_steps_per_s": closed,
-        "bare_mj_step_per_s": bare,
-        "bare_mj_step_batched_per_s": batched,
-        "closed_loop_ratio": closed / bare,
-        "closed_loop_ratio_vs_batched": closed / batched,
-        "real_time_factor": closed * res.timestep,
-        "real_time_factor_wall": max(wall_rates) * res.timestep,
-        "repeats": args.repeats,
-        "control_rate_hz": rate,
-        "physics_rate_hz": 1.0 / res.timestep,
-        "status": res.status,
-        "course": getattr(course, "name", "flat"),
-    }
-    print(
-        f"closed loop {closed:,.0f} steps/s vs bare mj_step {bare:,.0f} steps/s (one call per "
-        f"step): ratio {closed / bare:.2f} (target >= 0.75); vs bare mj_step(nstep={rows_k}) "
-        f"{batched:,.0f} steps/s: ratio {closed / batched:.2f}; real-time factor "
-        f"{closed * res.timestep:.1f} (CPU time; {max(wall_rates) * res.timestep:.1f} by wall "
-        f"clock; best of {args.repeats} interleaved runs); controller "
-        f"at {rate:g} Hz, servos and physics at {1.0 / res.timestep:g} Hz"
-    )
+    runs = []
+    if args.course is None:
+        runs.append((Course([Flat(length=50.0)], name="flat"), 2.0, args.sim_time))
+        runs += [(load_course(name), 1.0, None) for name in ("default", "stairs_human")]
+    else:
+        runs.append((load_course(args.course), 1.0, None))
+    results = []
+    for i, (course, speed, max_time) in enumerate(runs):
+        results.append(
+            measure(course, speed, max_time, args.repeats, i == 0 and not args.no_render)
+        )
+        _report(results[-1])
+    first = results[0]
+    frames, m = first.pop("frames"), first.pop("model")
+    for r in results[1:]:
+        r.pop("frames")
+        r.pop("model")
+    out = dict(first)  # the first run's figures at the top level, as before
+    out["courses"] = {r["course"]: r for r in results}
     if not args.no_render:
         from leg_sim import render
 
