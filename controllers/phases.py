@@ -59,6 +59,13 @@ from leg_sim.validation import check_positive, check_real
 PHASES = ("I", "IIa", "IIb", "III")
 #: Time (s) over which the stance thrust ramps in.
 THRUST_RAMP = 0.015
+#: Apex deviations from the liftoff prediction (m, m, m/s: height, hip x, speed) beyond
+#: which the landing is planned again at the apex. Ordinary flights stay within about
+#: 1.5 mm, 1 cm and 0.005 m/s (the swinging leg moves the hip against the CoM); a foot
+#: that touches the tread again as it leaves changes the flight by centimetres.
+REPLAN_HEIGHT = 0.005
+REPLAN_X = 0.02
+REPLAN_SPEED = 0.02
 #: Thrust work (J) above which a hop updates the fitted thrust efficiency.
 EFFICIENCY_MIN_WORK = 60.0
 
@@ -442,8 +449,23 @@ class PhaseController(StairsPlanner):
             prev.measured_apex = z - self._ground
             prev.measured_speed = max(0.0, com[2])
             self._pending = None
+        x, y, v = float(o.body_pos[0]), z - self._ground, max(0.0, com[2])
         if not self._planned:  # no liftoff plan (the start): plan from this apex
-            self._plan_from(float(o.body_pos[0]), z - self._ground, max(0.0, com[2]), o)
+            self._plan_from(x, y, v, o)
+            return
+        rec = self._current
+        if rec is not None and (
+            abs(y - rec.apex_height) > REPLAN_HEIGHT
+            or abs(v - rec.speed) > REPLAN_SPEED
+            or abs(x - rec.apex_x) > REPLAN_X
+        ):
+            # Not the flight planned at liftoff (the foot touched the tread again as it
+            # left, or was dragged): plan this landing again from the apex it reached.
+            phases = rec.phases
+            self.hops.pop()
+            self._plan_from(x, y, v, o)
+            self._current.phases = phases
+            self._current.replanned = True
 
     def _on_liftoff(self, o) -> None:
         """First ballistic tick after liftoff: the coming apex is known exactly (the CoM

@@ -94,6 +94,7 @@ class HopRecord:
     ballistic_speed: float = math.nan
     thrust: float = 0.0  #: thrust commanded from the bottom of stance (N)
     saturated: bool = False  #: the stance asked the thrust for more than its limit
+    replanned: bool = False  #: planned again at the apex (the flight left the liftoff plan)
     phases: list[str] = field(default_factory=list)
 
 
