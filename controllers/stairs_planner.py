@@ -7,7 +7,9 @@ by a fixed point, targets moved when the foothold is unsafe), and on stairs a
 foothold-first search: every safe foothold on a tread fixes the angle, the stance energy
 sets the next apex, and a two-hop cost picks among them. Ground heights come from the
 known course map (:mod:`controllers.terrain_map`), kept a margin off every stair edge;
-the inner loops run compiled (:mod:`controllers.stairs_kernels`). :class:`StairsPlanner`
+the inner loops run compiled (:mod:`controllers.stairs_kernels`), the whole stairs
+foothold search too (:mod:`controllers.stairs_search`, with the Python generators
+``_stair_*_reference`` as its reference and fallback). :class:`StairsPlanner`
 is a mixin: it reads the controller's state (``leg``, ``gains``, ``template``, ``fit``,
 ``deadbeat``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``, ``_efficiency``) and
 returns :class:`HopRecord` plans.
@@ -22,11 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controllers import stairs_search as ss
 from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass, template_step
 from controllers.deadbeat_running import RunningDeadbeat
 from controllers.stairs_kernels import _alpha_for_foot, _energy_secant
 from controllers.terrain_map import TerrainMap
-from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
+from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, STATUS_NAMES, ApexResult, _result
 
 #: Footholds on stairs are searched this far (m) ahead of the apex.
 STAIR_REACH = 1.3
@@ -260,6 +263,14 @@ class StairsPlanner(TerrainMap):
         ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
         (the next apex grows almost linearly with the energy; :func:`_energy_secant`).
         Returns (energy, result) or None."""
+        _, k, m, l0, g, dt, tmax = self._secant_consts()
+        found, e, out = _energy_secant(
+            float(y), float(v), float(alpha), float(h), float(target), k, m, l0, g, dt, tmax
+        )
+        return (float(e), _result(out)) if found else None
+
+    def _secant_consts(self) -> tuple:
+        """(template, k, m, l0, g, dt, tmax) of :func:`_energy_secant`, kept per template."""
         tp = self.template
         c = self._kernel_consts
         if c is None or c[0] is not tp:
@@ -267,24 +278,24 @@ class StairsPlanner(TerrainMap):
             tmax = MAX_STANCE_HALF_PERIODS * math.pi / tp.omega
             c = (tp, tp.stiffness, tp.mass, tp.rest_length, tp.gravity, dt, tmax)
             self._kernel_consts = c
-        _, k, m, l0, g, dt, tmax = c
-        found, e, out = _energy_secant(
-            float(y), float(v), float(alpha), float(h), float(target), k, m, l0, g, dt, tmax
-        )
-        return (float(e), _result(out)) if found else None
+        return c
 
     _kernel_consts = None
 
-    def _stance_losses(self, v_td: float, alpha: float) -> tuple[float, float]:
-        """(:func:`impact_loss`, :func:`damping_loss`) in J at touchdown speed ``v_td``
-        (m/s) and angle ``alpha`` (rad), the same arithmetic with the constants kept."""
+    def _loss_constants(self) -> tuple:
+        """(template, m3 kg, omega rad/s, c_eff N s/m) of :meth:`_stance_losses`."""
         c = self._loss_consts
         if c is None or c[0] is not self.template:
             leg, k = self.leg, self.template.stiffness
             omega = math.sqrt(k / stance_mass(leg))
             c_eff = leg.c1 * (k / leg.k1) ** 2 + leg.c2 * (k / leg.k2) ** 2
             c = self._loss_consts = (self.template, float(leg.m3), omega, c_eff)
-        _, m3, omega, c_eff = c
+        return c
+
+    def _stance_losses(self, v_td: float, alpha: float) -> tuple[float, float]:
+        """(:func:`impact_loss`, :func:`damping_loss`) in J at touchdown speed ``v_td``
+        (m/s) and angle ``alpha`` (rad), the same arithmetic with the constants kept."""
+        _, m3, omega, c_eff = self._loss_constants()
         u = v_td * math.sin(alpha)
         return 0.5 * m3 * v_td * v_td, c_eff * (0.5 * u * u * math.pi / omega)
 
@@ -321,12 +332,14 @@ class StairsPlanner(TerrainMap):
             return need <= lim_add
         return -need <= lim_rem
 
-    def _stair_candidates(self, x, y, v, base, fine: bool, bound=None, estimate: bool = True):
+    def _stair_candidates_reference(
+        self, x, y, v, base, fine: bool, bound=None, estimate: bool = True
+    ):
         """Footholds on level treads ahead (a margin off every edge), each with the touchdown
         angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
         after it (the nominal apex plus the rise just ahead: room to clear it). A
         generator of (foot x, alpha, relative ground, level, apex target, edge distance).
-        ``bound``: as in :meth:`_stair_options` (footholds whose score cannot fall below
+        ``bound``: as in :meth:`_stair_options_reference` (footholds whose score cannot fall below
         it are left out early); ``estimate``: apply the cheap energy check
         (:meth:`_energy_estimate_ok`)."""
         g = self.gains
@@ -379,7 +392,8 @@ class StairsPlanner(TerrainMap):
                 down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
                 opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
                 if bound is not None:
-                    # The score's lower bound (see _stair_options) at the lowest apex option.
+                    # The score's lower bound (see _stair_options_reference) at the lowest
+                    # apex option.
                     yt0 = g.target_apex + rise + opts[0]
                     if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt0 - ta) >= bound[0]:
                         continue
@@ -391,10 +405,10 @@ class StairsPlanner(TerrainMap):
                     if not estimate or self._energy_estimate_ok(y, v, a, h, yt, parts):
                         yield (xf, a, h, lvl, yt, dist)
 
-    def _stair_options(
+    def _stair_options_reference(
         self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
     ):
-        """The candidates of :meth:`_stair_candidates` the thrust can power, with their
+        """The candidates of :meth:`_stair_candidates_reference` the thrust can power, with their
         stance energy and template step: (score, foot x, alpha, relative ground, level,
         apex target, energy, ApexResult); lower scores are better (next speed near the
         target, foothold away from the edges, energy well within the thrust's reach).
@@ -402,12 +416,15 @@ class StairsPlanner(TerrainMap):
         use. ``bound``: None, or a one-item list: then only the ``keep`` least scores
         matter, and those below ``bound[0]``; candidates whose edge and apex terms alone (a
         lower bound of the score: the other terms are >= 0) reach it are skipped, and the
-        bound falls to the ``keep``-th least score yielded."""
+        bound falls to the ``keep``-th least score yielded. The Python reference of
+        :func:`stairs_search.stair_search` (:meth:`_stair_table` falls back on it)."""
         kept: list[float] = []  # -score of the keep least scores (a max-heap)
         vt = self._stair_speed(x)
         ta = self.gains.target_apex
         # The last resort (no energy bound) skips the cheap energy estimate as well.
-        cands = self._stair_candidates(x, y, v, base, fine, bound, math.isfinite(energy_share))
+        cands = self._stair_candidates_reference(
+            x, y, v, base, fine, bound, math.isfinite(energy_share)
+        )
         for xf, a, h, lvl, yt, dist in cands:
             if bound is not None:
                 if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
@@ -442,6 +459,110 @@ class StairsPlanner(TerrainMap):
                         bound[0] = min(bound[0], -kept[0])
             yield (score, xf, a, h, lvl, yt, e, r)
 
+    def _search_inputs(self) -> tuple:
+        """(parameter array, apex options up, down, :class:`stairs_search.SearchTerrain`) of
+        the compiled search, built at the first stairs plan after a reset (the table, edges,
+        template, leg or gains changing rebuilds them). None without a reset table."""
+        if self._table_np is None:
+            return None
+        key = (self._table_np, self._edges, self.template, self.leg, self.gains)
+        c = self._search_cache
+        if c is not None and all(a is b for a, b in zip(c[0], key, strict=True)):
+            return c[1]
+        if self._steps is None:
+            self._steps = self._find_steps()
+        terrain = ss.search_terrain(
+            self._table_np, self._run_end, self._steps, self._edge_list, self._edge_side
+        )
+        tp, lp, g = self.template, self.leg, self.gains
+        _, m3, omega, c_eff = self._loss_constants()
+        _, _, _, _, _, dt, tmax = self._secant_consts()
+        params = ss.search_params(
+            target_apex=g.target_apex,
+            nosing_margin=g.nosing_margin,
+            leg_clearance=g.leg_clearance,
+            reach=STAIR_REACH,
+            alpha_min=STAIR_ALPHA_MIN,
+            alpha_max=STAIR_ALPHA_MAX,
+            next_rise_span=NEXT_RISE_SPAN,
+            approach_span=APPROACH_SPAN,
+            approach_reserve=APPROACH_RESERVE,
+            tp_gravity=tp.gravity,
+            tp_rest_length=tp.rest_length,
+            tp_mass=tp.mass,
+            tp_stiffness=tp.stiffness,
+            dt=dt,
+            tmax=tmax,
+            leg_l0=lp.l0,
+            leg_gravity=lp.gravity,
+            series_stiffness=lp.series_stiffness,
+            k1=lp.k1,
+            thrust_limit=lp.thrust_force_limit,
+            m3=m3,
+            omega=omega,
+            c_eff=c_eff,
+        )
+        up = np.array(STAIR_APEX_UP, dtype=float)
+        down = np.array(STAIR_APEX_DOWN, dtype=float)
+        inputs = (params, up, down, terrain)
+        self._search_cache = (key, inputs)
+        return inputs
+
+    _search_cache = None
+
+    def _stair_table(
+        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+    ) -> np.ndarray:
+        """:meth:`_stair_options_reference` as a table (one row per yielded candidate, in
+        yield order; columns :data:`stairs_search.SCORE` ... and the template result from
+        :data:`stairs_search.RESULT`), from the compiled search, or from the Python one
+        where the compiled one cannot answer (a height only the map itself knows).
+        ``bound`` is updated as the reference updates it."""
+        inputs = self._search_inputs()
+        if inputs is not None:
+            params, up, down, t = inputs
+            status, table, b = ss.stair_search(
+                float(x),
+                float(y),
+                float(v),
+                float(base),
+                bool(fine),
+                float(energy_share),
+                bound is not None,
+                math.inf if bound is None else float(bound[0]),
+                int(keep),
+                float(self._stair_speed(x)),
+                float(self.fit.height),
+                float(self.fit.speed),
+                float(self._efficiency),
+                params,
+                up,
+                down,
+                t.table,
+                t.run_end,
+                t.step_index,
+                t.steps,
+                t.edges,
+                t.sides,
+            )
+            if status == ss.DONE:
+                if bound is not None:
+                    bound[0] = b
+                return table
+        rows = [
+            [*c[:7], *_result_row(c[7])]
+            for c in self._stair_options_reference(x, y, v, base, fine, energy_share, bound, keep)
+        ]
+        return np.array(rows, dtype=float).reshape(len(rows), ss.N_COLUMNS)
+
+    def _stair_options(
+        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+    ):
+        """:meth:`_stair_options_reference`'s tuples from :meth:`_stair_table` (``bound``
+        holds the final bound once the table is made, not while it is iterated)."""
+        for row in self._stair_table(x, y, v, base, fine, energy_share, bound, keep):
+            yield (*row[: ss.RESULT].tolist(), _result(row[ss.RESULT :]))
+
     def _plan_stairs(self, x: float, y: float, v: float, o) -> HopRecord | None:
         """Foothold-first planning on stairs: every safe foothold on a tread fixes the
         touchdown angle; the stance energy then sets the next apex height (the nominal apex
@@ -450,38 +571,41 @@ class StairsPlanner(TerrainMap):
         thrust can power and from whose next apex another safe foothold exists, is taken."""
         base = self._ground
         # Only the LOOKAHEAD_CANDIDATES best are looked at: footholds that cannot be among
-        # them are skipped (see _stair_options).
+        # them are skipped (see _stair_options_reference).
         n = LOOKAHEAD_CANDIDATES
-        scored = list(self._stair_options(x, y, v, base, fine=True, bound=[math.inf], keep=n))
-        if not scored:  # nothing within the thrust's comfortable range: use all it has
-            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=1.1))
-        if not scored:  # a safe foothold still beats a fall: the apex will fall short
-            scored = list(self._stair_options(x, y, v, base, fine=True, energy_share=math.inf))
-        if not scored:
+        scored = self._stair_table(x, y, v, base, fine=True, bound=[math.inf], keep=n)
+        if not len(scored):  # nothing within the thrust's comfortable range: use all it has
+            scored = self._stair_table(x, y, v, base, fine=True, energy_share=1.1)
+        if not len(scored):  # a safe foothold still beats a fall: the apex will fall short
+            scored = self._stair_table(x, y, v, base, fine=True, energy_share=math.inf)
+        if not len(scored):
             return None
-        scored.sort(key=lambda c: c[0])
+        scores = scored[:, ss.SCORE].tolist()
+        order = sorted(range(len(scores)), key=scores.__getitem__)  # stable, as list.sort
         # Two-hop cost: this hop's score plus the best score of the hop after it (from the
         # predicted next apex), so the strides line up with the treads a hop ahead.
-        pick, best = scored[0], math.inf
-        for c in scored[:LOOKAHEAD_CANDIDATES]:
-            if c[0] >= best:  # scores are >= 0: no later (worse) candidate can win
+        pick, best = order[0], math.inf
+        for i in order[:LOOKAHEAD_CANDIDATES]:
+            if scores[i] >= best:  # scores are >= 0: no later (worse) candidate can win
                 break
-            r = c[7]
+            c = scored[i].tolist()
+            r = c[ss.RESULT :]
             # Only next hops that could make this total the best matter (a margin over
             # round-off keeps every one that could).
-            room = best - c[0]
-            nxt = self._stair_options(
-                x + r.next_apex_x,
-                r.apex_height + self.fit.height,
-                max(0.0, r.speed + self.fit.speed),
-                c[4],
+            room = best - scores[i]
+            nxt = self._stair_table(
+                x + r[ss.R_NEXT_APEX_X],
+                r[ss.R_APEX] + self.fit.height,
+                max(0.0, r[ss.R_SPEED] + self.fit.speed),
+                c[ss.LEVEL],
                 fine=False,
                 bound=[room * (1.0 + 1e-12) + 1e-12],
             )
-            total = c[0] + min((n[0] for n in nxt), default=math.inf)
+            total = scores[i] + min(nxt[:, ss.SCORE].tolist(), default=math.inf)
             if total < best:
-                pick, best = c, total
-        _, xf, a, h, lvl, yt, e, r = pick
+                pick, best = i, total
+        _, xf, a, h, lvl, yt, e = scored[pick, : ss.RESULT].tolist()
+        r = _result(scored[pick, ss.RESULT :])
         return HopRecord(
             apex_time=float(o.time),
             apex_x=x,
@@ -563,3 +687,25 @@ class StairsPlanner(TerrainMap):
                 if leg_z < top + g.leg_clearance:
                     return False
         return True
+
+
+def _result_row(r: ApexResult) -> list[float]:
+    """The template kernel's result tuple that :func:`_result` made ``r`` from."""
+    return [
+        float(STATUS_NAMES.index(r.status)),
+        r.apex_height,
+        r.speed,
+        r.stance_time,
+        r.flight_time,
+        r.energy_input,
+        r.touchdown_x,
+        r.liftoff_x,
+        r.foot_x,
+        r.next_apex_x,
+        r.touchdown_time,
+        r.bottom_time,
+        r.bottom_length,
+        r.rest_length_change,
+        r.liftoff_vx,
+        r.liftoff_vy,
+    ]
