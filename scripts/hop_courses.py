@@ -49,7 +49,10 @@ def main(argv=None) -> list[dict]:
             f"{_f(s['apex_error_rms'])} m, td err max {_f(s['touchdown_angle_error_max_deg'])} "
             f"deg, template-anchor next apex |err| median/p95/max height "
             f"{_f(fh['median_abs'])}/{_f(fh['p95_abs'])}/{_f(fh['max_abs'])} m, speed "
-            f"{_f(fv['median_abs'])}/{_f(fv['p95_abs'])}/{_f(fv['max_abs'])} m/s"
+            f"{_f(fv['median_abs'])}/{_f(fv['p95_abs'])}/{_f(fv['max_abs'])} m/s; "
+            f"{ta['saturated_hops']} saturated hops, without them p95 height "
+            f"{_f(ta['fitted_height_delivered']['p95_abs'])} m, speed "
+            f"{_f(ta['fitted_speed_delivered']['p95_abs'])} m/s"
         )
     write_json(out / "results.json", to_jsonable(rows))
     keys = [
