@@ -123,10 +123,11 @@ class WarmDeadbeat:
     signature and result type).
 
     Consecutive hops ask nearly the same question, so a secant iteration on the touchdown
-    angle started from the previous answer converges in a few evaluations of the accurate
-    apex map (~0.2 ms instead of the full scan's ~2 ms). The answer is accepted only when it
-    meets the target to ``FEASIBLE_TOL`` on the ordinary (falling) branch of the map;
-    anything else falls back to the exact solver, so the decisions are the solver's.
+    angle started from the previous answer converges in a few evaluations of the apex map
+    (~0.2 ms instead of the full scan's ~2 ms). The answer is accepted only when it meets
+    the target to ``FEASIBLE_TOL`` on the ordinary (falling) branch of the map; anything
+    else falls back to the full solver, so the decisions are the solver's. Both step stance
+    :data:`CONTROL_DT_FACTOR` times coarser than the accurate map.
     """
 
     def __init__(self, max_iter: int = 8):
@@ -197,7 +198,7 @@ class WarmDeadbeat:
                         touchdown_time=float(o1[10]),
                     )
         self.fallbacks += 1
-        r = running_deadbeat(params, y0, v0, h, yt, vt)
+        r = running_deadbeat(params, y0, v0, h, yt, vt, dt_factor=CONTROL_DT_FACTOR)
         if r.feasible:
             self.last_alpha = r.alpha
             self.last_slope = None

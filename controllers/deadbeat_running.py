@@ -103,14 +103,16 @@ def required_energy_input(
 class _Map:
     """The accurate map at a fixed state as a function of alpha (kernel called directly)."""
 
-    def __init__(self, params: SlipParams, y0, v0, h, energy_mode: bool, dE: float):
+    def __init__(
+        self, params: SlipParams, y0, v0, h, energy_mode: bool, dE: float, dt_factor: float = 1.0
+    ):
         p = params
         self.args = (
             p.stiffness,
             p.mass,
             p.rest_length,
             p.gravity,
-            p.accurate_dt,
+            p.accurate_dt * dt_factor,
             MAX_STANCE_HALF_PERIODS * math.pi / p.omega,
         )
         self.y0, self.v0, self.h, self.mode, self.dE = y0, v0, h, energy_mode, dE
@@ -134,6 +136,7 @@ def running_deadbeat(
     target_speed: float | None = None,
     *,
     alpha_bounds: tuple[float, float] = ALPHA_SEARCH,
+    dt_factor: float = 1.0,
 ) -> RunningDeadbeat:
     """One-step deadbeat touchdown angle (and energy input) on the accurate SLIP map.
 
@@ -146,6 +149,8 @@ def running_deadbeat(
         target_speed: wanted next apex speed (m/s). None: no energy input (d = 0) and the speed
             follows from energy conservation.
         alpha_bounds: touchdown angles searched (rad).
+        dt_factor: the stance RK4 step as a multiple (>= 1) of the accurate map's; the
+            controller's template map uses 8 (next apex within ~1e-9 m, ~5x faster).
 
     Returns:
         :class:`RunningDeadbeat`. When several angles hit the target, the flattest root on the
@@ -172,9 +177,10 @@ def running_deadbeat(
             message=f"state outside the template's range (|heights| <= {MAX_HEIGHT:g} m, "
             f"speeds <= {MAX_SPEED:g} m/s)",
         )  # fmt: skip
+    dt_factor = check_real("dt_factor", dt_factor, lo=1.0, hi=100.0)
     energy_mode = vt is not None
     dE = required_energy_input(params, y0, v0, h, yt, vt) if energy_mode else 0.0
-    fmap = _Map(params, y0, v0, h, energy_mode, dE)
+    fmap = _Map(params, y0, v0, h, energy_mode, dE, dt_factor)
     n = max(3, int(math.ceil((a_hi - a_lo) / ALPHA_SCAN_STEP)) + 1)
     grid = np.linspace(a_lo, a_hi, n)
     outs = [fmap(a) for a in grid]
