@@ -9,7 +9,7 @@ import math
 
 from numba import njit
 
-from leg_sim.templates.slip import OK, apex_map_kernel
+from leg_sim.templates.slip import OK, apex_map_bottom, apex_map_from_bottom
 
 
 @njit(cache=True)
@@ -86,14 +86,16 @@ def _alpha_for_foot(g: float, l0: float, rel: float, v: float, d: float) -> floa
 def _energy_secant(y, v, alpha, h, target, k, m, l0, g, dt, tmax):
     """The secant iteration of :meth:`StairsPlanner._energy_for_apex` on the template's
     kernel (the arithmetic of :func:`template_step` and ``SlipParams.energy``, compiled):
-    (found, energy, kernel result tuple)."""
+    (found, energy, kernel result tuple). The flight and the compression do not depend on
+    the energy input, so they are integrated once for all the iterations."""
     mg = m * g
     e0 = m * (g * (h + target) + 0.5 * v * v) - m * (g * y + 0.5 * v * v)
-    r0 = apex_map_kernel(y, v, alpha, h, 0.0, True, e0, k, m, l0, g, dt, tmax)
+    b = apex_map_bottom(y, v, alpha, h, k, m, l0, g, dt, tmax)
+    r0 = apex_map_from_bottom(b, 0.0, True, e0, k, m, l0, g, dt, tmax)
     if int(r0[0]) != OK:
         return False, e0, r0
     e1 = e0 + mg * (target - r0[1]) * 1.5
-    r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
+    r1 = apex_map_from_bottom(b, 0.0, True, e1, k, m, l0, g, dt, tmax)
     for _ in range(6):
         if int(r1[0]) != OK:
             return False, e1, r1
@@ -105,5 +107,5 @@ def _energy_secant(y, v, alpha, h, target, k, m, l0, g, dt, tmax):
         e2 = e1 + (target - r1[1]) * (e1 - e0) / dy
         e0, r0 = e1, r1
         e1 = e2
-        r1 = apex_map_kernel(y, v, alpha, h, 0.0, True, e1, k, m, l0, g, dt, tmax)
+        r1 = apex_map_from_bottom(b, 0.0, True, e1, k, m, l0, g, dt, tmax)
     return int(r1[0]) == OK and abs(r1[1] - target) < 2e-3, e1, r1

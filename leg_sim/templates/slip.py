@@ -229,6 +229,85 @@ def rest_length_step(l_b, L0, d, energy_mode, dE, k):
 
 
 @njit(cache=True)
+def stance_compression(X, Y, U, V, L0, k, m, g, dt, tmax):
+    """The first half of :func:`stance_accurate`: touchdown to maximum compression (the
+    radial velocity's zero, located). The same steps for every energy input, so a search
+    over the input runs it once (:func:`stance_decompression` continues from its end).
+
+    Returns ``(status, X, Y, U, V, t, t_bottom)``: status OK at the bottom, else the
+    failure (``t_bottom`` NaN unless the bottom was located before it).
+    """
+    w2 = k / m
+    t = 0.0
+    f0 = _event(0, X, Y, U, V, L0)
+    while True:
+        if t > tmax:
+            return NO_TAKEOFF, X, Y, U, V, t, math.nan
+        x, y, u, v = rk4_step(X, Y, U, V, dt, L0, w2, g)
+        f1 = _event(0, x, y, u, v, L0)
+        if f1 >= 0.0 and f0 < 0.0:
+            h = _locate(0, X, Y, U, V, dt, L0, w2, g, f0, f1)
+            X, Y, U, V = rk4_step(X, Y, U, V, h, L0, w2, g)
+            t += h
+            break
+        X, Y, U, V = x, y, u, v
+        f0 = f1
+        t += dt
+        if Y <= 0.0:
+            return FELL, X, Y, U, V, t, math.nan
+        if U < 0.0:
+            return BACKWARDS, X, Y, U, V, t, math.nan
+    if Y <= 0.0:
+        return FELL, X, Y, U, V, t, t
+    if U < 0.0:
+        return BACKWARDS, X, Y, U, V, t, t
+    return OK, X, Y, U, V, t, t
+
+
+@njit(cache=True)
+def stance_decompression(X, Y, U, V, t, L0, d, energy_mode, dE, k, m, g, dt, tmax):
+    """The second half of :func:`stance_accurate`, from the bottom state ``(X, Y, U, V)``
+    at time ``t`` (s after touchdown): the rest-length step, then extension to liftoff.
+    Returns :func:`stance_accurate`'s tuple."""
+    w2 = k / m
+    t_bottom = t
+    l_b = math.sqrt(X * X + Y * Y)
+    c0 = L0 - l_b
+    dd = rest_length_step(l_b, L0, d, energy_mode, dE, k)
+    L = L0 + dd
+    e_in = 0.5 * k * ((L - l_b) ** 2 - c0 * c0)
+    if L <= l_b:  # leg leaves the ground at the bottom (all spring energy lost)
+        if V <= 0.0:
+            return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+        return OK, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    f0 = _event(1, X, Y, U, V, L)
+    while True:
+        if t > tmax:
+            return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+        x, y, u, v = rk4_step(X, Y, U, V, dt, L, w2, g)
+        f1 = _event(1, x, y, u, v, L)
+        if f1 >= 0.0 and f0 < 0.0:
+            h = _locate(1, X, Y, U, V, dt, L, w2, g, f0, f1)
+            X, Y, U, V = rk4_step(X, Y, U, V, h, L, w2, g)
+            t += h
+            break
+        X, Y, U, V = x, y, u, v
+        f0 = f1
+        t += dt
+        if Y <= 0.0:
+            return FELL, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+        if U < 0.0:
+            return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    if Y <= 0.0:
+        return FELL, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    if U < 0.0:
+        return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    if V <= 0.0:
+        return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    return OK, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+
+
+@njit(cache=True)
 def stance_accurate(X, Y, U, V, L0, d, energy_mode, dE, k, m, g, dt, tmax):
     """Integrate one stance phase from touchdown to liftoff with accurate event location.
 
@@ -238,50 +317,10 @@ def stance_accurate(X, Y, U, V, L0, d, energy_mode, dE, k, m, g, dt, tmax):
 
     Returns ``(status, X, Y, U, V, t_bottom, t_stance, l_b, d_used, energy_added)``.
     """
-    w2 = k / m
-    L = L0
-    t = 0.0
-    t_bottom = math.nan
-    l_b = math.nan
-    d_used = 0.0
-    e_in = 0.0
-    for phase in range(2):
-        if phase == 1:
-            l_b = math.sqrt(X * X + Y * Y)
-            c0 = L0 - l_b
-            dd = rest_length_step(l_b, L0, d, energy_mode, dE, k)
-            d_used = dd
-            L = L0 + dd
-            e_in = 0.5 * k * ((L - l_b) ** 2 - c0 * c0)
-            if L <= l_b:  # leg leaves the ground at the bottom (all spring energy lost)
-                break
-        f0 = _event(phase, X, Y, U, V, L)
-        while True:
-            if t > tmax:
-                return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-            x, y, u, v = rk4_step(X, Y, U, V, dt, L, w2, g)
-            f1 = _event(phase, x, y, u, v, L)
-            if f1 >= 0.0 and f0 < 0.0:
-                h = _locate(phase, X, Y, U, V, dt, L, w2, g, f0, f1)
-                X, Y, U, V = rk4_step(X, Y, U, V, h, L, w2, g)
-                t += h
-                break
-            X, Y, U, V = x, y, u, v
-            f0 = f1
-            t += dt
-            if Y <= 0.0:
-                return FELL, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-            if U < 0.0:
-                return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-        if phase == 0:
-            t_bottom = t
-        if Y <= 0.0:
-            return FELL, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-        if U < 0.0:
-            return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-    if V <= 0.0:
-        return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
-    return OK, X, Y, U, V, t_bottom, t, l_b, d_used, e_in
+    st, X, Y, U, V, t, t_bottom = stance_compression(X, Y, U, V, L0, k, m, g, dt, tmax)
+    if st != OK:
+        return st, X, Y, U, V, t_bottom, t, math.nan, 0.0, 0.0
+    return stance_decompression(X, Y, U, V, t, L0, d, energy_mode, dE, k, m, g, dt, tmax)
 
 
 @njit(cache=True)
@@ -293,22 +332,39 @@ def _no_hop(status):
 
 
 @njit(cache=True)
-def apex_map_kernel(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax):
-    """Apex-to-apex step; returns a tuple of floats (status code first). See :func:`apex_map`."""
+def apex_map_bottom(y0, v0, alpha, h, k, m, L0, g, dt, tmax):
+    """The energy-independent first part of :func:`apex_map_kernel`: flight to touchdown and
+    stance to maximum compression. Returns ``(code, t_td, x_td, x_foot, status, X, Y, U,
+    V, t, t_bottom)`` (``code`` FELL or NO_TOUCHDOWN when there is no stance) for
+    :func:`apex_map_from_bottom`, which finishes the step for a given input."""
     nan = math.nan
     if y0 <= 0.0:
-        return _no_hop(FELL)
+        return FELL, nan, nan, nan, FELL, nan, nan, nan, nan, nan, nan
     y_td = h + L0 * math.sin(alpha)
     if y0 < y_td:
-        return _no_hop(NO_TOUCHDOWN)
+        return NO_TOUCHDOWN, nan, nan, nan, NO_TOUCHDOWN, nan, nan, nan, nan, nan, nan
     t_td = math.sqrt(2.0 * (y0 - y_td) / g)
     x_td = v0 * t_td
     xf = x_td + L0 * math.cos(alpha)
     X0 = -L0 * math.cos(alpha)
     Y0 = L0 * math.sin(alpha)
-    st, X, Y, U, V, tb, ts, lb, du, ein = stance_accurate(
-        X0, Y0, v0, -g * t_td, L0, d, energy_mode, dE, k, m, g, dt, tmax
-    )
+    st, X, Y, U, V, t, tb = stance_compression(X0, Y0, v0, -g * t_td, L0, k, m, g, dt, tmax)
+    return OK, t_td, x_td, xf, st, X, Y, U, V, t, tb
+
+
+@njit(cache=True)
+def apex_map_from_bottom(bottom, d, energy_mode, dE, k, m, L0, g, dt, tmax):
+    """:func:`apex_map_kernel`'s result from :func:`apex_map_bottom`'s, bit for bit."""
+    nan = math.nan
+    code, t_td, x_td, xf, st, X, Y, U, V, t, tb = bottom
+    if code != OK:
+        return _no_hop(code)
+    if st != OK:
+        ts, lb, du, ein = t, nan, 0.0, 0.0
+    else:
+        st, X, Y, U, V, tb, ts, lb, du, ein = stance_decompression(
+            X, Y, U, V, t, L0, d, energy_mode, dE, k, m, g, dt, tmax
+        )
     if st != OK:
         return (float(st), nan, nan, ts, t_td, ein, x_td, xf + X, xf, nan, t_td, tb, lb, du, U, V)
     y1 = Y + V * V / (2.0 * g)
@@ -331,6 +387,13 @@ def apex_map_kernel(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax)
         U,
         V,
     )
+
+
+@njit(cache=True)
+def apex_map_kernel(y0, v0, alpha, h, d, energy_mode, dE, k, m, L0, g, dt, tmax):
+    """Apex-to-apex step; returns a tuple of floats (status code first). See :func:`apex_map`."""
+    bottom = apex_map_bottom(y0, v0, alpha, h, k, m, L0, g, dt, tmax)
+    return apex_map_from_bottom(bottom, d, energy_mode, dE, k, m, L0, g, dt, tmax)
 
 
 # --------------------------------------------------------------------------- public API
