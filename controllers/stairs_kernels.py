@@ -88,9 +88,16 @@ def _energy_secant(y, v, alpha, h, target, k, m, l0, g, dt, tmax):
     kernel (the arithmetic of :func:`template_step` and ``SlipParams.energy``, compiled):
     (found, energy, kernel result tuple). The flight and the compression do not depend on
     the energy input, so they are integrated once for all the iterations."""
+    b = apex_map_bottom(y, v, alpha, h, k, m, l0, g, dt, tmax)
+    return _energy_secant_from(b, y, v, h, target, k, m, l0, g, dt, tmax)
+
+
+@njit(cache=True)
+def _energy_secant_from(b, y, v, h, target, k, m, l0, g, dt, tmax):
+    """:func:`_energy_secant` from the bottom state ``b`` (:func:`apex_map_bottom` of the
+    same apex, angle and ground), shared by every apex target of one foothold."""
     mg = m * g
     e0 = m * (g * (h + target) + 0.5 * v * v) - m * (g * y + 0.5 * v * v)
-    b = apex_map_bottom(y, v, alpha, h, k, m, l0, g, dt, tmax)
     r0 = apex_map_from_bottom(b, 0.0, True, e0, k, m, l0, g, dt, tmax)
     if int(r0[0]) != OK:
         return False, e0, r0

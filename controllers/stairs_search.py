@@ -27,7 +27,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from controllers.stairs_kernels import _alpha_for_foot, _energy_secant
+from controllers.stairs_kernels import _alpha_for_foot, _energy_secant_from
+from leg_sim.templates.slip import apex_map_bottom
 
 #: Status of :func:`stair_search`: all candidates found.
 DONE = 0
@@ -523,6 +524,9 @@ def stair_search(
             if not _foothold_ok(xf, a, lvl, x, z0, v, p, edges, sides):
                 continue
             loss, lim_add, lim_rem = _energy_estimate(y, v, a, h, efficiency, p)
+            have_bottom = False  # flight + compression of this foothold, once for all options
+            # (a placeholder of the right type for numba: y0 <= 0 returns at once)
+            bottom = apex_map_bottom(-1.0, 0.0, a, h, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
             for dy in opts:
                 yt = ta + rise + dy
                 if estimate:
@@ -533,10 +537,24 @@ def stair_search(
                 # ---- _stair_options_reference from here
                 if bounded and edge_term + 0.3 * _pmax(0.0, yt - ta) >= bound:
                     continue
-                found, e, r = _energy_secant(
+                if not have_bottom:
+                    bottom = apex_map_bottom(
+                        y,
+                        v,
+                        a,
+                        h,
+                        p[P_TP_STIFFNESS],
+                        p[P_TP_MASS],
+                        l0,
+                        grav,
+                        p[P_DT],
+                        p[P_TMAX],
+                    )
+                    have_bottom = True
+                found, e, r = _energy_secant_from(
+                    bottom,
                     y,
                     v,
-                    a,
                     h,
                     yt - fit_height,
                     p[P_TP_STIFFNESS],
