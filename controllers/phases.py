@@ -28,6 +28,7 @@ predicted next apex and the measured one (:attr:`PhaseController.hops`). The pla
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -200,9 +201,9 @@ class PhaseController(StairsPlanner):
         if t is None or self._edges.size == 0:
             return True
         fx, fz = self._foot_xz(o)
-        reach = self.leg.lower_length
-        behind = self._edges[(self._edges > fx - reach) & (self._edges < fx)]
-        if behind.size == 0:
+        el = self._edge_list
+        behind = el[bisect_right(el, fx - self.leg.lower_length) : bisect_left(el, fx)]
+        if not behind:
             return True
         top = max(self._edge_side(ex, -1) for ex in behind)
         return fz > top + self.gains.leg_clearance

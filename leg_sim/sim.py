@@ -143,12 +143,12 @@ def rollout(
         terrain=height if known_course else None,
     )
     touch_adr, vel_adr = plant.touch_adr, plant.vel_adr
-    take = np.take
+    take = sd.take  # the bound method: np.take adds a Python-level dispatch per call
 
     def sense() -> Observation:
         nonlocal noise, noise_i
         obs.time = d.time
-        take(sd, adr, out=raw)
+        take(adr, out=raw)
         if noisy:
             if noise_i >= noise_block:
                 noise = rng.standard_normal((noise_block, noise_sd.size)) * noise_sd

@@ -54,6 +54,7 @@ heightfield uses.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -382,6 +383,15 @@ class Course:
         self._boxes = tuple(boxes)
         self._hfields = tuple(hfields)
         self._nosings = np.array(nosings, dtype=float).reshape(-1, 2)
+        # The same pieces as Python floats, for scalar queries (the controller's per-hop
+        # lookups): a numpy round trip costs ~30 us per call.
+        self._pieces = (
+            self._xa.tolist(),
+            self._xb.tolist(),
+            self._za.tolist(),
+            self._zb.tolist(),
+            self._extra.tolist(),
+        )
 
     # -- queries ------------------------------------------------------------------------
     def height(self, x: float | np.ndarray) -> float | np.ndarray:
@@ -390,6 +400,8 @@ class Course:
         At a riser exactly, the higher tread. Outside [-run_up, length + run_out]: the floor.
         NaN in, NaN out (a position that is not known has no known ground).
         """
+        if isinstance(x, float):  # Python and numpy scalars
+            return self._height_scalar(float(x))
         xq = np.asarray(x, dtype=float)
         flat = xq.ravel()
         n = len(self._xa)
@@ -410,6 +422,29 @@ class Course:
         if xq.ndim == 0:
             return float(z[0])
         return z.reshape(xq.shape)
+
+    def _height_scalar(self, x: float) -> float:
+        """:meth:`height` of one float, the vectorised arithmetic in the same order."""
+        if x != x:
+            return math.nan
+        xa, xb, za, zb, extra = self._pieces
+        n = len(xa)
+        k = min(max(bisect_right(xa, x) - 1, 0), n - 1)
+
+        def piece(i: int) -> float:
+            if not xa[i] <= x <= xb[i]:
+                return self.floor
+            # 0 / 0 on a zero-length piece is NaN in the vectorised path too
+            u = (x - xa[i]) / (xb[i] - xa[i]) if xb[i] != xa[i] else math.nan
+            return za[i] + (zb[i] - za[i]) * min(max(u, 0.0), 1.0)
+
+        z = piece(k)
+        if k > 0 and x == xa[k]:
+            z = max(z, zb[k - 1])
+        for ea, eb, ez0, ez1 in extra:
+            if min(ea, eb) <= x <= max(ea, eb):
+                z = max(z, ez0 + (ez1 - ez0) * (x - ea) / (eb - ea))
+        return float(max(z, self.floor))
 
     def _eval(self, k: np.ndarray, x: np.ndarray) -> np.ndarray:
         xa, xb, za, zb = self._xa[k], self._xb[k], self._za[k], self._zb[k]

@@ -259,3 +259,48 @@ def test_height_of_an_unknown_position_is_unknown_and_seeds_must_be_integers():
     assert z[0] == 0.0 and np.isnan(z[1]) and z[2] == pytest.approx(0.1)
     with pytest.raises(InputError, match="seed"):
         course.reseeded(2.5)
+
+
+def test_scalar_height_queries_equal_the_vectorised_ones_bit_for_bit():
+    """The controller asks h(x) one float at a time (a fast path); it must give exactly
+    what the vectorised query gives, at segment ends, slope overhangs, NaN and inf too."""
+    import math
+
+    import numpy as np
+
+    from leg_sim.terrain import Course, load_course
+
+    rng = np.random.default_rng(0)
+    mixed = Course.from_dict(
+        {
+            "name": "mixed",
+            "segment": [
+                {"kind": "flat", "length": 1.0},
+                {"kind": "slope", "length": 2.0, "grade": 0.2},
+                {"kind": "stairs", "rise": 0.1, "tread": 0.3, "count": 3},
+                {"kind": "slope", "length": 2.0, "grade": -0.3},
+                {"kind": "rough", "length": 3.0, "amplitude": 0.03, "wavelength": 0.5, "seed": 3},
+                {"kind": "stairs", "rise": -0.17, "tread": 0.28, "count": 2},
+            ],
+        }
+    )
+    for course in (mixed, load_course("stairs_human")):
+        ends = np.concatenate([course._xa, course._xb, course._extra.ravel()])
+        xs = np.concatenate(
+            [
+                rng.uniform(-25.0, course.length + 25.0, 3000),
+                ends,
+                np.nextafter(ends, -np.inf),
+                np.nextafter(ends, np.inf),
+                [np.nan, -np.inf, np.inf, -0.0],
+            ]
+        )
+        vectorised = course.height(xs).tolist()
+        for x, want in zip(xs.tolist(), vectorised, strict=True):
+            got = course.height(x)
+            assert type(got) is float
+            if math.isnan(want):
+                assert math.isnan(got), x
+            else:
+                assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x
+            assert course.height(np.float64(x)) == got or math.isnan(got)
