@@ -39,6 +39,7 @@ from controllers.anchor_template import (
     damping_loss,
     impact_loss,
     slip_params_for,
+    template_step,
 )
 from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planner's constants)
     APPROACH_RESERVE,
@@ -263,6 +264,8 @@ class PhaseController(StairsPlanner):
         self._liftoff_time = -math.inf
         self._planned = False
         self._efficiency = 1.0  #: fitted share of the thrust's work the stance keeps
+        #: fitted energy the stance loses per joule of the pull's (negative) work
+        self._removal_efficiency = 1.0
         self._saturated = False  #: this stance asked the thrust for more than it has
         self._work = 0.0
         self._bottom_time = 0.0
@@ -405,7 +408,7 @@ class PhaseController(StairsPlanner):
         # Removing energy: a pull F holds the upper spring at F / k1 at liftoff, so its
         # work is -F (c1_b - F / k1): the smaller root, at most k1 c1_b^2 / 4.
         kc = self.leg.k1 * c1_bottom
-        disc = kc * kc - 4.0 * self.leg.k1 * (-e)
+        disc = kc * kc - 4.0 * self.leg.k1 * (-e / self._removal_efficiency)
         f = 0.5 * (kc - math.sqrt(disc)) if disc > 0.0 else 0.5 * kc
         self._saturated = disc <= 0.0 or f > lim
         f = min(f, lim)
@@ -455,7 +458,9 @@ class PhaseController(StairsPlanner):
             self._plan_from(x, y, v, o)
             return
         rec = self._current
-        if rec is not None and (
+        if rec is None:
+            return
+        if (
             abs(y - rec.apex_height) > REPLAN_HEIGHT
             or abs(v - rec.speed) > REPLAN_SPEED
             or abs(x - rec.apex_x) > REPLAN_X
@@ -483,24 +488,43 @@ class PhaseController(StairsPlanner):
         if prev is not None:
             prev.ballistic_apex = z - self._ground
             prev.ballistic_speed = vx
-            # Efficiency of the thrust's work: the stance's energy error against the work
-            # done, learnt from hops that did real work (stairs up), smoothed.
-            tp = self.template
-            err = tp.energy(prev.ballistic_apex, vx) - tp.energy(
-                prev.predicted_apex, prev.predicted_speed
-            )
-            # Saturated stances are learnt from too: the shortfall recurs on the next
-            # hops of a climb, so the residual anticipates it (tried without: fewer
-            # human-stairs seeds complete). The summary reports the error both ways.
-            w = self._work
-            if w > EFFICIENCY_MIN_WORK:
-                eta = min(1.2, max(0.5, (self._efficiency * w + err) / w))
-                self._efficiency += 0.5 * (eta - self._efficiency)
-            self.fit.update(
-                prev.ballistic_apex - prev.predicted_apex,
-                prev.ballistic_speed - prev.predicted_speed,
-            )
+            self._learn_from_stance(prev, vx)
         self._plan_from(x, z - self._ground, vx, o, apex_time=float(o.time) + t_up)
+
+    def _learn_from_stance(self, prev: HopRecord, vx: float) -> None:
+        """Update the leg's model from the stance just ended (``prev``: its plan, with the
+        ballistic apex it reached; ``vx`` m/s).
+
+        Two parts, so that neither corrects what the other already does. The thrust's
+        efficiency (energy the template sees per joule of thrust work, one for pushing and
+        one for pulling) comes from the energy error: the stance delivered ``eta w - loss``
+        where the plan expected ``energy_input`` (saturated stances included: their work
+        ``w`` is what the capped thrust did). The residual fit then learns what remains: the
+        reached apex against the template's step for the energy the updated efficiency
+        says was delivered, at the measured touchdown angle and landing ground.
+        """
+        tp = self.template
+        err = tp.energy(prev.ballistic_apex, vx) - tp.energy(
+            prev.predicted_apex, prev.predicted_speed
+        )
+        w = self._work
+        asked = self._energy  # template input plus expected losses, J
+        loss = asked - prev.energy_input
+        if w > EFFICIENCY_MIN_WORK:
+            eta = min(1.2, max(0.5, (err + asked) / w))
+            self._efficiency += 0.5 * (eta - self._efficiency)
+        elif w < -EFFICIENCY_MIN_WORK:
+            eta = min(2.0, max(0.5, (err + asked) / w))
+            self._removal_efficiency += 0.5 * (eta - self._removal_efficiency)
+        eff = self._efficiency if w >= 0.0 else self._removal_efficiency
+        delivered = eff * w - loss if w != 0.0 else prev.energy_input
+        alpha = prev.touchdown_angle if math.isfinite(prev.touchdown_angle) else prev.alpha
+        land = prev.foothold_ground if math.isfinite(prev.foothold_ground) else prev.landing_ground
+        step = template_step(tp, prev.apex_height, prev.speed, alpha, land - prev.ground, delivered)
+        if math.isfinite(step.apex_height):
+            self.fit.update(prev.ballistic_apex - step.apex_height, vx - step.speed)
+        else:
+            self.fit.update(prev.ballistic_apex - prev.predicted_apex, vx - prev.predicted_speed)
 
     def _plan_from(self, x: float, y: float, vx: float, o, apex_time: float | None = None):
         if self.hops:

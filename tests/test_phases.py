@@ -39,12 +39,18 @@ def test_template_prediction_after_fitting_is_close(flat_run):
 
 
 @pytest.mark.parametrize(
-    "dz, dv, replanned", [(0.001, 0.002, False), (0.02, 0.0, True), (0.0, 0.05, True)]
+    "lift, dz, dv, replanned",
+    [
+        (0.1, 0.001, 0.002, False),
+        (0.1, 0.02, 0.0, True),
+        (0.1, 0.0, 0.05, True),
+    ],
 )
-def test_a_flight_that_left_its_liftoff_plan_is_planned_again_at_the_apex(dz, dv, replanned):
+def test_a_flight_that_left_its_liftoff_plan_is_planned_again_at_the_apex(lift, dz, dv, replanned):
     """The landing is planned at liftoff from the ballistic apex; when the apex reached is
     centimetres off (the foot touched the tread again as it left) it is planned again
-    from the apex, replacing the liftoff plan (one record per flight)."""
+    from the apex, replacing the liftoff plan (one record per flight). ``lift`` (m) raises
+    the planned apex of the recorded state."""
     import types
 
     import numpy as np
@@ -55,6 +61,7 @@ def test_a_flight_that_left_its_liftoff_plan_is_planned_again_at_the_apex(dz, dv
     c = run.controller
     c._planned, c._pending = True, None
     rec = c._current
+    rec.apex_height += lift
     n = len(c.hops)
     z = rec.apex_height + c._ground - c._hip_offset + dz  # CoM height of the apex reached
     o = types.SimpleNamespace(time=rec.apex_time, body_pos=np.array([rec.apex_x, z]))

@@ -37,12 +37,23 @@ def test_default_course_touchdown_angle_tracked_within_1_degree(default_run):
     assert default_run.summary["touchdown_angle_error_max_deg"] < 1.0
 
 
+def test_default_course_template_predicts_the_next_apex_within_3cm_and_005ms(default_run):
+    """The fitted template's next apex against MuJoCo's, every hop of 10 steps up and 10
+    down: the thrust's efficiency and the residual fit learn separate parts of the error
+    (learning both from the same error made the p95 4-6 cm)."""
+    ta = default_run.summary["template_anchor"]
+    assert ta["fitted_height"]["n"] >= 30
+    assert ta["fitted_height"]["median_abs"] < 0.01
+    assert ta["fitted_height"]["p95_abs"] < 0.03
+    assert ta["fitted_speed"]["p95_abs"] < 0.05
+
+
 @pytest.mark.parametrize("seed", [0, 2])
 def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     """Built-in stairs_human: 8 steps of 17 cm / 28 cm up, a landing, 8 down, one tread per
     hop. The climb runs near the thrust's energy limit per stance and the stairs are run
-    slowly (about 0.4 m/s): noise seeds 0, 2, 3 and 4 complete, seed 1 hits a riser on the
-    way down when this was written (seed 2 used to fall back down the climb)."""
+    slowly (about 0.4 m/s): 18 of noise seeds 0-19 complete when this was written
+    (scripts/hop_seeds.py)."""
     run = hop("stairs_human", speed=1.0, seed=seed)
     s = run.summary
     assert s["status"] == "completed", s["message"]
