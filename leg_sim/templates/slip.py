@@ -229,6 +229,36 @@ def rest_length_step(l_b, L0, d, energy_mode, dE, k):
 
 
 @njit(cache=True)
+def _stance_to_event(kind, X, Y, U, V, t, L, w2, g, dt, tmax):
+    """RK4 steps of stance (rest length ``L``) from time ``t`` until event ``kind`` (see
+    :func:`_event`) is located. Returns ``(status, X, Y, U, V, t, located)``: OK at the
+    event, else the failure (and whether it came after the event was located)."""
+    f0 = _event(kind, X, Y, U, V, L)
+    while True:
+        if t > tmax:
+            return NO_TAKEOFF, X, Y, U, V, t, False
+        x, y, u, v = rk4_step(X, Y, U, V, dt, L, w2, g)
+        f1 = _event(kind, x, y, u, v, L)
+        if f1 >= 0.0 and f0 < 0.0:
+            h = _locate(kind, X, Y, U, V, dt, L, w2, g, f0, f1)
+            X, Y, U, V = rk4_step(X, Y, U, V, h, L, w2, g)
+            t += h
+            break
+        X, Y, U, V = x, y, u, v
+        f0 = f1
+        t += dt
+        if Y <= 0.0:
+            return FELL, X, Y, U, V, t, False
+        if U < 0.0:
+            return BACKWARDS, X, Y, U, V, t, False
+    if Y <= 0.0:
+        return FELL, X, Y, U, V, t, True
+    if U < 0.0:
+        return BACKWARDS, X, Y, U, V, t, True
+    return OK, X, Y, U, V, t, True
+
+
+@njit(cache=True)
 def stance_compression(X, Y, U, V, L0, k, m, g, dt, tmax):
     """The first half of :func:`stance_accurate`: touchdown to maximum compression (the
     radial velocity's zero, located). The same steps for every energy input, so a search
@@ -237,31 +267,8 @@ def stance_compression(X, Y, U, V, L0, k, m, g, dt, tmax):
     Returns ``(status, X, Y, U, V, t, t_bottom)``: status OK at the bottom, else the
     failure (``t_bottom`` NaN unless the bottom was located before it).
     """
-    w2 = k / m
-    t = 0.0
-    f0 = _event(0, X, Y, U, V, L0)
-    while True:
-        if t > tmax:
-            return NO_TAKEOFF, X, Y, U, V, t, math.nan
-        x, y, u, v = rk4_step(X, Y, U, V, dt, L0, w2, g)
-        f1 = _event(0, x, y, u, v, L0)
-        if f1 >= 0.0 and f0 < 0.0:
-            h = _locate(0, X, Y, U, V, dt, L0, w2, g, f0, f1)
-            X, Y, U, V = rk4_step(X, Y, U, V, h, L0, w2, g)
-            t += h
-            break
-        X, Y, U, V = x, y, u, v
-        f0 = f1
-        t += dt
-        if Y <= 0.0:
-            return FELL, X, Y, U, V, t, math.nan
-        if U < 0.0:
-            return BACKWARDS, X, Y, U, V, t, math.nan
-    if Y <= 0.0:
-        return FELL, X, Y, U, V, t, t
-    if U < 0.0:
-        return BACKWARDS, X, Y, U, V, t, t
-    return OK, X, Y, U, V, t, t
+    st, X, Y, U, V, t, located = _stance_to_event(0, X, Y, U, V, 0.0, L0, k / m, g, dt, tmax)
+    return st, X, Y, U, V, t, (t if located else math.nan)
 
 
 @njit(cache=True)
@@ -269,7 +276,6 @@ def stance_decompression(X, Y, U, V, t, L0, d, energy_mode, dE, k, m, g, dt, tma
     """The second half of :func:`stance_accurate`, from the bottom state ``(X, Y, U, V)``
     at time ``t`` (s after touchdown): the rest-length step, then extension to liftoff.
     Returns :func:`stance_accurate`'s tuple."""
-    w2 = k / m
     t_bottom = t
     l_b = math.sqrt(X * X + Y * Y)
     c0 = L0 - l_b
@@ -277,34 +283,12 @@ def stance_decompression(X, Y, U, V, t, L0, d, energy_mode, dE, k, m, g, dt, tma
     L = L0 + dd
     e_in = 0.5 * k * ((L - l_b) ** 2 - c0 * c0)
     if L <= l_b:  # leg leaves the ground at the bottom (all spring energy lost)
-        if V <= 0.0:
-            return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-        return OK, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-    f0 = _event(1, X, Y, U, V, L)
-    while True:
-        if t > tmax:
-            return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-        x, y, u, v = rk4_step(X, Y, U, V, dt, L, w2, g)
-        f1 = _event(1, x, y, u, v, L)
-        if f1 >= 0.0 and f0 < 0.0:
-            h = _locate(1, X, Y, U, V, dt, L, w2, g, f0, f1)
-            X, Y, U, V = rk4_step(X, Y, U, V, h, L, w2, g)
-            t += h
-            break
-        X, Y, U, V = x, y, u, v
-        f0 = f1
-        t += dt
-        if Y <= 0.0:
-            return FELL, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-        if U < 0.0:
-            return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-    if Y <= 0.0:
-        return FELL, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-    if U < 0.0:
-        return BACKWARDS, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-    if V <= 0.0:
-        return NO_TAKEOFF, X, Y, U, V, t_bottom, t, l_b, dd, e_in
-    return OK, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+        st = NO_TAKEOFF if V <= 0.0 else OK
+        return st, X, Y, U, V, t_bottom, t, l_b, dd, e_in
+    st, X, Y, U, V, t, _ = _stance_to_event(1, X, Y, U, V, t, L, k / m, g, dt, tmax)
+    if st == OK and V <= 0.0:
+        st = NO_TAKEOFF
+    return st, X, Y, U, V, t_bottom, t, l_b, dd, e_in
 
 
 @njit(cache=True)
