@@ -7,9 +7,10 @@ by a fixed point, targets moved when the foothold is unsafe), and on stairs a
 foothold-first search: every safe foothold on a tread fixes the angle, the stance energy
 sets the next apex, and a two-hop cost picks among them. Ground heights come from the
 known course map (:mod:`controllers.terrain_map`), kept a margin off every stair edge;
-the inner loops run compiled (:mod:`controllers.stairs_kernels`), the whole stairs
-foothold search too (:mod:`controllers.stairs_search`, with the Python generators
-``_stair_*_reference`` as its reference and fallback). :class:`StairsPlanner`
+the stance energy model is :mod:`controllers.stance_energy`, the constants
+:mod:`controllers.stairs_params`. The stairs foothold search runs compiled
+(:mod:`controllers.stairs_search`), with the Python one
+(:mod:`controllers.stairs_reference`) as its reference and fallback. :class:`StairsPlanner`
 is a mixin: it reads the controller's state (``leg``, ``gains``, ``template``, ``fit``,
 ``deadbeat``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``, ``_efficiency``) and
 returns :class:`HopRecord` plans.
@@ -17,7 +18,6 @@ returns :class:`HopRecord` plans.
 
 from __future__ import annotations
 
-import heapq
 import math
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
@@ -25,46 +25,27 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controllers import stairs_search as ss
-from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass, template_step
+from controllers.anchor_template import template_step
 from controllers.deadbeat_running import RunningDeadbeat
-from controllers.stairs_kernels import _alpha_for_foot, _energy_secant
-from controllers.terrain_map import TerrainMap
-from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, STATUS_NAMES, ApexResult, _result
-
-#: Footholds on stairs are searched this far (m) ahead of the apex.
-STAIR_REACH = 1.3
-#: The apex after a landing is raised by the rise of the ground this far (m) past the foot.
-NEXT_RISE_SPAN = 0.35
-#: Approaching stairs up, the apex is raised for the first rise this far (m) ahead.
-APPROACH_SPAN = 3.0
-#: Touchdown angle (rad) of hopping in place when no step is found.
-HOP_IN_PLACE_ALPHA = math.radians(88.0)
-#: Largest touchdown angle (rad) a foothold moved off a stair edge may take: past the
-#: vertical the foot lands behind the hip, so a slow hop near a riser speeds up.
-SAFE_ALPHA_MAX = math.radians(100.0)
-#: Largest miss (m/s) of the next speed for which a moved foothold is chosen by speed
-#: rather than by nearness to the planned angle (a far behind-the-hip landing speeds up a
-#: slow hop to several times the stairs speed, and a climb then overshoots the treads).
-SAFE_SPEED_MISS = 0.4
-#: Foot shift (m per m/s of speed shortfall) of hopping in place.
-RAIBERT_GAIN = 0.1
-#: Furthest the foot may land behind the hip (fraction of l0) to brake a backward drift.
-BACKWARD_BRAKE_REACH = 0.3
-#: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
-#: remove only part of a rise's energy, so the apex may grow on the way down.
-STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
-#: The same on the way up: a higher apex lands harder, and the deeper compression lets
-#: the thrust add the energy of a whole rise in one stance.
-STAIR_APEX_UP = (0.06, 0.12, 0.2)
-#: Touchdown angles (rad) a stair foothold may be reached with.
-STAIR_ALPHA_MIN = 1.13
-STAIR_ALPHA_MAX = 1.57  # up to a near-vertical leg: hopping on the same tread when slow
-#: Stair footholds (best first) whose next hop is also evaluated.
-LOOKAHEAD_CANDIDATES = 15
-#: Extra apex height (m) built up before stairs up: an energy reserve for the climb.
-APPROACH_RESERVE = 0.2
-#: Largest height change (m) per hop on stairs (the thrust's energy per stance).
-MAX_RISE_PER_HOP = 0.2
+from controllers.stairs_params import (  # noqa: F401  (re-exported: the planner's constants)
+    APPROACH_RESERVE,
+    APPROACH_SPAN,
+    BACKWARD_BRAKE_REACH,
+    HOP_IN_PLACE_ALPHA,
+    LOOKAHEAD_CANDIDATES,
+    MAX_RISE_PER_HOP,
+    NEXT_RISE_SPAN,
+    RAIBERT_GAIN,
+    SAFE_ALPHA_MAX,
+    SAFE_SPEED_MISS,
+    STAIR_ALPHA_MAX,
+    STAIR_ALPHA_MIN,
+    STAIR_APEX_DOWN,
+    STAIR_APEX_UP,
+    STAIR_REACH,
+)
+from controllers.stairs_reference import ReferenceStairsSearch
+from leg_sim.templates.slip import STATUS_NAMES, ApexResult, _result
 
 
 @dataclass
@@ -101,7 +82,7 @@ class HopRecord:
     phases: list[str] = field(default_factory=list)
 
 
-class StairsPlanner(TerrainMap):
+class StairsPlanner(ReferenceStairsSearch):
     """Foothold planning mixed into :class:`controllers.phases.PhaseController` (module doc)."""
 
     # ----------------------------------------------------------------- planning
@@ -267,222 +248,6 @@ class StairsPlanner(TerrainMap):
         e0 = el[i]
         rise = max(0.0, self._edge_side(e0, 1) - self._edge_side(e0, -1))
         return rise + APPROACH_RESERVE if rise > 0.0 else 0.0
-
-    def _stance_energy_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
-        (m) at maximum compression: the force limit times the upper spring's share of the
-        compression (the thrust acts on it from the bottom to liftoff)."""
-        lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return lp.thrust_force_limit * c1_b * self._efficiency
-
-    def _stance_removal_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) a pull of the thrust can remove (see _thrust_for):
-        k1 c1_b^2 / 4, c1_b the upper spring's share of the compression."""
-        lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return 0.25 * lp.k1 * c1_b * c1_b
-
-    def _energy_for_apex(self, y, v, alpha, h, target):
-        """Stance energy (J) that brings the next apex to ``target`` (m above the landing
-        ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
-        (the next apex grows almost linearly with the energy; :func:`_energy_secant`).
-        Returns (energy, result) or None."""
-        _, k, m, l0, g, dt, tmax = self._secant_consts()
-        found, e, out = _energy_secant(
-            float(y), float(v), float(alpha), float(h), float(target), k, m, l0, g, dt, tmax
-        )
-        return (float(e), _result(out)) if found else None
-
-    def _secant_consts(self) -> tuple:
-        """(template, k, m, l0, g, dt, tmax) of :func:`_energy_secant`, kept per template."""
-        tp = self.template
-        c = self._kernel_consts
-        if c is None or c[0] is not tp:
-            dt = tp.accurate_dt * CONTROL_DT_FACTOR
-            tmax = MAX_STANCE_HALF_PERIODS * math.pi / tp.omega
-            c = (tp, tp.stiffness, tp.mass, tp.rest_length, tp.gravity, dt, tmax)
-            self._kernel_consts = c
-        return c
-
-    _kernel_consts = None
-
-    def _loss_constants(self) -> tuple:
-        """(template, m3 kg, omega rad/s, c_eff N s/m) of :meth:`_stance_losses`."""
-        c = self._loss_consts
-        if c is None or c[0] is not self.template:
-            leg, k = self.leg, self.template.stiffness
-            omega = math.sqrt(k / stance_mass(leg))
-            c_eff = leg.c1 * (k / leg.k1) ** 2 + leg.c2 * (k / leg.k2) ** 2
-            c = self._loss_consts = (self.template, float(leg.m3), omega, c_eff)
-        return c
-
-    def _stance_losses(self, v_td: float, alpha: float) -> tuple[float, float]:
-        """(:func:`impact_loss`, :func:`damping_loss`) in J at touchdown speed ``v_td``
-        (m/s) and angle ``alpha`` (rad), the same arithmetic with the constants kept."""
-        _, m3, omega, c_eff = self._loss_constants()
-        u = v_td * math.sin(alpha)
-        return 0.5 * m3 * v_td * v_td, c_eff * (0.5 * u * u * math.pi / omega)
-
-    _loss_consts = None
-
-    def _energy_estimate(self, y, v, a, h):
-        """The parts of :meth:`_energy_estimate_ok` that do not depend on the apex target:
-        (expected losses, energy limit, removal limit) in J."""
-        tp = self.template
-        drop = max(0.0, y - h - tp.rest_length * math.sin(a))
-        u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
-        st = tp.mass * tp.gravity / tp.stiffness
-        comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
-        lb = tp.rest_length - comp
-        v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
-        imp, damp = self._stance_losses(v_td, a)
-        return (
-            imp + damp,
-            0.9 * self._stance_energy_limit(lb),
-            1.1 * self._stance_removal_limit(lb),
-        )
-
-    def _energy_estimate_ok(self, y, v, a, h, yt, parts=None) -> bool:
-        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
-        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
-        against the thrust limit times the upper spring's share of the compression a
-        vertical landing would reach. ``parts``: :meth:`_energy_estimate` of (y, v, a, h)
-        when known."""
-        tp = self.template
-        loss, lim_add, lim_rem = parts if parts is not None else self._energy_estimate(y, v, a, h)
-        need = tp.mass * tp.gravity * (h + yt - y)
-        need += loss
-        if need >= 0.0:
-            return need <= lim_add
-        return -need <= lim_rem
-
-    def _stair_candidates_reference(
-        self, x, y, v, base, fine: bool, bound=None, estimate: bool = True
-    ):
-        """Footholds on level treads ahead (a margin off every edge), each with the touchdown
-        angle that reaches it from the apex (x, y above ``base``, v) and the apex target for
-        after it (the nominal apex plus the rise just ahead: room to clear it). A
-        generator of (foot x, alpha, relative ground, level, apex target, edge distance).
-        ``bound``: as in :meth:`_stair_options_reference` (footholds whose score cannot fall below
-        it are left out early); ``estimate``: apply the cheap energy check
-        (:meth:`_energy_estimate_ok`)."""
-        g = self.gains
-        ta = g.target_apex
-        tp = self.template
-        grav, l0 = tp.gravity, tp.rest_length
-        xs = np.arange(x + 0.02, x + STAIR_REACH, 0.005)
-        hs = self._map_heights(xs)
-        cut = np.nonzero(np.abs(np.diff(hs)) > 1e-6)[0]
-        starts = np.concatenate(([0], cut + 1))
-        ends = np.concatenate((cut, [xs.size - 1]))
-        step = 0.01 if fine else 0.03
-        e = self._edges
-        for a_i, b_i in zip(starts, ends, strict=True):
-            lvl = float(hs[a_i])
-            lo = xs[a_i] + (g.nosing_margin if a_i > 0 else 0.0)
-            hi = xs[b_i] - (g.nosing_margin if b_i < xs.size - 1 else 0.0)
-            if hi < lo:
-                continue
-            h = lvl - base
-            rel = y - h
-            # Offsets at the angle limits: the offset falls with the angle, so a foothold
-            # outside the reach at STAIR_ALPHA_MAX and STAIR_ALPHA_MIN gives no angle in range.
-            d_near = d_far = math.nan
-            if rel > 0.0:
-                a_hi, a_lo = STAIR_ALPHA_MAX, STAIR_ALPHA_MIN
-                d_near = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a_hi)) / grav, 0.0))
-                d_near += l0 * math.cos(a_hi)
-                d_far = v * math.sqrt(max(2.0 * (rel - l0 * math.sin(a_lo)) / grav, 0.0))
-                d_far += l0 * math.cos(a_lo)
-            for xf in np.arange(lo, hi + 1e-9, step).tolist():
-                d = xf - x
-                if not d_near - 1e-9 <= d <= d_far + 1e-9:
-                    continue
-                a = _alpha_for_foot(grav, l0, rel, v, d)
-                if not (math.isfinite(a) and STAIR_ALPHA_MIN < a < STAIR_ALPHA_MAX):
-                    continue
-                dist = self._edge_distance(xf) if e.size else 1.0
-                if bound is not None and 3.0 * max(0.0, 0.1 - dist) >= bound[0]:
-                    continue  # the edge term alone reaches the bound
-                # The samples of np.linspace(xf, xf + NEXT_RISE_SPAN, 8), bit for bit.
-                xe = xf + NEXT_RISE_SPAN
-                sk = (xe - xf) / 7
-                top = self._level_between(xf, xe)
-                if top is None:
-                    top = max(
-                        self._map_height(xe), *(self._map_height(k * sk + xf) for k in range(7))
-                    )
-                rise = max(0.0, top - lvl, self._approach_rise(xf))
-                down = self._map_height(xf - 0.3) > lvl + 1e-6  # just stepped down a riser
-                opts = STAIR_APEX_UP if rise > 0.0 else (STAIR_APEX_DOWN if down else (0.0,))
-                if bound is not None:
-                    # The score's lower bound (see _stair_options_reference) at the lowest
-                    # apex option.
-                    yt0 = g.target_apex + rise + opts[0]
-                    if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt0 - ta) >= bound[0]:
-                        continue
-                if not self._foothold_ok(xf, a, lvl, (x, y + base, v)):
-                    continue
-                parts = self._energy_estimate(y, v, a, h)
-                for dy in opts:
-                    yt = g.target_apex + rise + dy
-                    if not estimate or self._energy_estimate_ok(y, v, a, h, yt, parts):
-                        yield (xf, a, h, lvl, yt, dist)
-
-    def _stair_options_reference(
-        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
-    ):
-        """The candidates of :meth:`_stair_candidates_reference` the thrust can power, with their
-        stance energy and template step: (score, foot x, alpha, relative ground, level,
-        apex target, energy, ApexResult); lower scores are better (next speed near the
-        target, foothold away from the edges, energy well within the thrust's reach).
-        ``energy_share``: the fraction of the thrust's estimated stance energy a plan may
-        use. ``bound``: None, or a one-item list: then only the ``keep`` least scores
-        matter, and those below ``bound[0]``; candidates whose edge and apex terms alone (a
-        lower bound of the score: the other terms are >= 0) reach it are skipped, and the
-        bound falls to the ``keep``-th least score yielded. The Python reference of
-        :func:`stairs_search.stair_search` (:meth:`_stair_table` falls back on it)."""
-        kept: list[float] = []  # -score of the keep least scores (a max-heap)
-        vt = self._stair_speed(x)
-        ta = self.gains.target_apex
-        # The last resort (no energy bound) skips the cheap energy estimate as well.
-        cands = self._stair_candidates_reference(
-            x, y, v, base, fine, bound, math.isfinite(energy_share)
-        )
-        for xf, a, h, lvl, yt, dist in cands:
-            if bound is not None:
-                if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
-                    continue
-            sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
-            if sol is None:
-                continue
-            e, r = sol
-            drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
-            v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
-            imp, damp = self._stance_losses(v_td, a)
-            need = e + imp + damp
-            if need >= 0.0:
-                lim = self._stance_energy_limit(r.bottom_length)
-            else:
-                lim = self._stance_removal_limit(r.bottom_length)
-            if abs(need) > energy_share * lim:
-                continue
-            score = (
-                abs(r.speed + self.fit.speed - vt)
-                + 3.0 * max(0.0, 0.1 - dist)
-                + 0.5 * max(0.0, abs(need) / max(lim, 1e-9) - 0.5)
-                + 0.3 * max(0.0, yt - self.gains.target_apex)
-                + 1.0 * max(0.0, abs(r.speed + self.fit.speed - v) - 0.15)
-            )
-            if bound is not None:
-                if keep == 1:
-                    bound[0] = min(bound[0], score)
-                else:
-                    (heapq.heappush if len(kept) < keep else heapq.heappushpop)(kept, -score)
-                    if len(kept) == keep:
-                        bound[0] = min(bound[0], -kept[0])
-            yield (score, xf, a, h, lvl, yt, e, r)
 
     def _search_inputs(self) -> tuple:
         """(parameter array, apex options up, down, :class:`stairs_search.SearchTerrain`) of

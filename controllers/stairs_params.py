@@ -1,0 +1,42 @@
+"""Constants of the stairs foothold planning (:mod:`controllers.stairs_planner`, its
+compiled search :mod:`controllers.stairs_search` and the Python reference
+:mod:`controllers.stairs_reference`): reach, apex options, angle range, lookahead."""
+
+from __future__ import annotations
+
+import math
+
+#: Footholds on stairs are searched this far (m) ahead of the apex.
+STAIR_REACH = 1.3
+#: The apex after a landing is raised by the rise of the ground this far (m) past the foot.
+NEXT_RISE_SPAN = 0.35
+#: Approaching stairs up, the apex is raised for the first rise this far (m) ahead.
+APPROACH_SPAN = 3.0
+#: Touchdown angle (rad) of hopping in place when no step is found.
+HOP_IN_PLACE_ALPHA = math.radians(88.0)
+#: Largest touchdown angle (rad) a foothold moved off a stair edge may take: past the
+#: vertical the foot lands behind the hip, so a slow hop near a riser speeds up.
+SAFE_ALPHA_MAX = math.radians(100.0)
+#: Largest miss (m/s) of the next speed for which a moved foothold is chosen by speed
+#: rather than by nearness to the planned angle (a far behind-the-hip landing speeds up a
+#: slow hop to several times the stairs speed, and a climb then overshoots the treads).
+SAFE_SPEED_MISS = 0.4
+#: Foot shift (m per m/s of speed shortfall) of hopping in place.
+RAIBERT_GAIN = 0.1
+#: Furthest the foot may land behind the hip (fraction of l0) to brake a backward drift.
+BACKWARD_BRAKE_REACH = 0.3
+#: Apex targets tried after stepping down, above the nominal apex (m): the thrust can
+#: remove only part of a rise's energy, so the apex may grow on the way down.
+STAIR_APEX_DOWN = (0.0, 0.06, 0.12, 0.2)
+#: The same on the way up: a higher apex lands harder, and the deeper compression lets
+#: the thrust add the energy of a whole rise in one stance.
+STAIR_APEX_UP = (0.06, 0.12, 0.2)
+#: Touchdown angles (rad) a stair foothold may be reached with.
+STAIR_ALPHA_MIN = 1.13
+STAIR_ALPHA_MAX = 1.57  # up to a near-vertical leg: hopping on the same tread when slow
+#: Stair footholds (best first) whose next hop is also evaluated.
+LOOKAHEAD_CANDIDATES = 15
+#: Extra apex height (m) built up before stairs up: an energy reserve for the climb.
+APPROACH_RESERVE = 0.2
+#: Largest height change (m) per hop on stairs (the thrust's energy per stance).
+MAX_RISE_PER_HOP = 0.2

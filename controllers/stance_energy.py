@@ -1,0 +1,108 @@
+"""The stance energy model the foothold planner uses (a mixin of
+:class:`controllers.stairs_planner.StairsPlanner`): the stance energy that brings the
+template's next apex to a target (the compiled secant of
+:mod:`controllers.stairs_kernels`), the expected losses (foot impact, dampers) and the
+thrust's push and pull limits at a given compression. Reads the controller's ``leg``,
+``template`` and ``_efficiency``. Units: J, m, m/s, rad.
+"""
+
+from __future__ import annotations
+
+import math
+
+from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass
+from controllers.stairs_kernels import _energy_secant
+from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
+
+
+class StanceEnergy:
+    """Stance energy, losses and thrust limits of the planner (module doc)."""
+
+    def _stance_energy_limit(self, bottom_length: float) -> float:
+        """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
+        (m) at maximum compression: the force limit times the upper spring's share of the
+        compression (the thrust acts on it from the bottom to liftoff)."""
+        lp = self.leg
+        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
+        return lp.thrust_force_limit * c1_b * self._efficiency
+
+    def _stance_removal_limit(self, bottom_length: float) -> float:
+        """Largest stance energy (J) a pull of the thrust can remove (see _thrust_for):
+        k1 c1_b^2 / 4, c1_b the upper spring's share of the compression."""
+        lp = self.leg
+        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
+        return 0.25 * lp.k1 * c1_b * c1_b
+
+    def _energy_for_apex(self, y, v, alpha, h, target):
+        """Stance energy (J) that brings the next apex to ``target`` (m above the landing
+        ground) at touchdown angle ``alpha``: a secant iteration on the accurate map
+        (the next apex grows almost linearly with the energy; :func:`_energy_secant`).
+        Returns (energy, result) or None."""
+        _, k, m, l0, g, dt, tmax = self._secant_consts()
+        found, e, out = _energy_secant(
+            float(y), float(v), float(alpha), float(h), float(target), k, m, l0, g, dt, tmax
+        )
+        return (float(e), _result(out)) if found else None
+
+    def _secant_consts(self) -> tuple:
+        """(template, k, m, l0, g, dt, tmax) of :func:`_energy_secant`, kept per template."""
+        tp = self.template
+        c = self._kernel_consts
+        if c is None or c[0] is not tp:
+            dt = tp.accurate_dt * CONTROL_DT_FACTOR
+            tmax = MAX_STANCE_HALF_PERIODS * math.pi / tp.omega
+            c = (tp, tp.stiffness, tp.mass, tp.rest_length, tp.gravity, dt, tmax)
+            self._kernel_consts = c
+        return c
+
+    _kernel_consts = None
+
+    def _loss_constants(self) -> tuple:
+        """(template, m3 kg, omega rad/s, c_eff N s/m) of :meth:`_stance_losses`."""
+        c = self._loss_consts
+        if c is None or c[0] is not self.template:
+            leg, k = self.leg, self.template.stiffness
+            omega = math.sqrt(k / stance_mass(leg))
+            c_eff = leg.c1 * (k / leg.k1) ** 2 + leg.c2 * (k / leg.k2) ** 2
+            c = self._loss_consts = (self.template, float(leg.m3), omega, c_eff)
+        return c
+
+    def _stance_losses(self, v_td: float, alpha: float) -> tuple[float, float]:
+        """(:func:`impact_loss`, :func:`damping_loss`) in J at touchdown speed ``v_td``
+        (m/s) and angle ``alpha`` (rad), the same arithmetic with the constants kept."""
+        _, m3, omega, c_eff = self._loss_constants()
+        u = v_td * math.sin(alpha)
+        return 0.5 * m3 * v_td * v_td, c_eff * (0.5 * u * u * math.pi / omega)
+
+    _loss_consts = None
+
+    def _energy_estimate(self, y, v, a, h):
+        """The parts of :meth:`_energy_estimate_ok` that do not depend on the apex target:
+        (expected losses, energy limit, removal limit) in J."""
+        tp = self.template
+        drop = max(0.0, y - h - tp.rest_length * math.sin(a))
+        u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
+        st = tp.mass * tp.gravity / tp.stiffness
+        comp = st + math.sqrt(st * st + tp.mass * u * u / tp.stiffness)
+        lb = tp.rest_length - comp
+        v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
+        imp, damp = self._stance_losses(v_td, a)
+        return (
+            imp + damp,
+            0.9 * self._stance_energy_limit(lb),
+            1.1 * self._stance_removal_limit(lb),
+        )
+
+    def _energy_estimate_ok(self, y, v, a, h, yt, parts=None) -> bool:
+        """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
+        (m, relative) to the apex target ``yt``: the energy change at unchanged speed
+        against the thrust limit times the upper spring's share of the compression a
+        vertical landing would reach. ``parts``: :meth:`_energy_estimate` of (y, v, a, h)
+        when known."""
+        tp = self.template
+        loss, lim_add, lim_rem = parts if parts is not None else self._energy_estimate(y, v, a, h)
+        need = tp.mass * tp.gravity * (h + yt - y)
+        need += loss
+        if need >= 0.0:
+            return need <= lim_add
+        return -need <= lim_rem
