@@ -40,3 +40,6 @@ LOOKAHEAD_CANDIDATES = 15
 APPROACH_RESERVE = 0.2
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
 MAX_RISE_PER_HOP = 0.2
+#: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
+#: every foothold found does, the planner falls back to a foothold behind the hip.
+STALL_SPEED = 0.1

@@ -43,6 +43,7 @@ from controllers.stairs_params import (  # noqa: F401  (re-exported: the planner
     STAIR_APEX_DOWN,
     STAIR_APEX_UP,
     STAIR_REACH,
+    STALL_SPEED,
 )
 from controllers.stairs_reference import ReferenceStairsSearch
 from leg_sim.templates.slip import STATUS_NAMES, ApexResult, _result
@@ -368,6 +369,12 @@ class StairsPlanner(ReferenceStairsSearch):
             scored = self._stair_table(x, y, v, base, fine=True, energy_share=1.1)
         if not len(scored):  # a safe foothold still beats a fall: the apex will fall short
             scored = self._stair_table(x, y, v, base, fine=True, energy_share=math.inf)
+        # A foothold whose next apex has (almost) stopped is a dead end on stairs (what is
+        # left only slows the leg further, or lands it behind the hip drifting back): with
+        # nothing better, the fallbacks place the foot behind the hip to speed up instead.
+        moving = scored[:, ss.RESULT + ss.R_SPEED] + self.fit.speed >= STALL_SPEED
+        if len(scored) and not moving.any() and v >= STALL_SPEED:
+            return None
         if not len(scored):
             return None
         scores = scored[:, ss.SCORE].tolist()

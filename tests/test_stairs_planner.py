@@ -60,3 +60,15 @@ def test_every_plan_predicts_the_template_step_of_its_own_angle_and_energy(cours
         assert step.speed == pytest.approx(h.predicted_speed, abs=1e-6), h.message
         checked += 1
     assert checked >= 30
+
+
+def test_stairs_search_hands_a_stalling_hop_to_the_fallbacks(human_stairs_controller):
+    """Near the end of a tread on the way down at ~0.2 m/s the only foothold the search
+    finds stops the leg (a dead end: it then drifts back into the riser), so the search
+    declines and the fallbacks plan; a little faster, the same foothold keeps it moving."""
+    c = human_stairs_controller
+    c._ground = 6 * RISE
+    o = types.SimpleNamespace(time=0.0)
+    assert c._plan_stairs(7.257, 1.300, 0.215, o) is None
+    rec = c._plan_stairs(7.257, 1.300, 0.25, o)
+    assert rec is not None and rec.predicted_speed + c.fit.speed >= 0.1
