@@ -59,6 +59,9 @@ from leg_sim.sim import JointCommand
 from leg_sim.validation import check_positive, check_real
 
 PHASES = ("I", "IIa", "IIb", "III")
+#: Planned flight time (s, liftoff to touchdown) below which the knee folds only by
+#: ``fold_angle_level``: the full stair fold and extension take about 0.25 s.
+SHORT_FLIGHT = 0.35
 #: Time (s) over which the stance thrust ramps in.
 THRUST_RAMP = 0.015
 #: Apex deviations from the liftoff prediction (m, m, m/s: height, hip x, speed) beyond
@@ -490,6 +493,13 @@ class PhaseController(StairsPlanner):
             prev.ballistic_speed = vx
             self._learn_from_stance(prev, vx)
         self._plan_from(x, z - self._ground, vx, o, apex_time=float(o.time) + t_up)
+        rec = self._current
+        drop = rec.apex_height - (rec.landing_ground - self._ground)
+        drop -= self.leg.l0 * math.sin(rec.alpha)
+        if t_up + math.sqrt(2.0 * max(drop, 0.0) / grav) < SHORT_FLIGHT:
+            # Too short a flight to fold the knee fully and extend it again before the
+            # foot lands (the swing would still be moving at touchdown).
+            self._fold = min(self._fold, self.gains.fold_angle_level)
 
     def _learn_from_stance(self, prev: HopRecord, vx: float) -> None:
         """Update the leg's model from the stance just ended (``prev``: its plan, with the

@@ -48,11 +48,11 @@ def test_default_course_template_predicts_the_next_apex_within_3cm_and_005ms(def
     assert ta["fitted_speed"]["p95_abs"] < 0.05
 
 
-@pytest.mark.parametrize("seed", [0, 2])
+@pytest.mark.parametrize("seed", [0, 2, 12])  # 12: a short flight (the knee fold shrinks)
 def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     """Built-in stairs_human: 8 steps of 17 cm / 28 cm up, a landing, 8 down, one tread per
     hop. The climb runs near the thrust's energy limit per stance and the stairs are run
-    slowly (about 0.4 m/s): 18 of noise seeds 0-19 complete when this was written
+    slowly (about 0.4 m/s): all of noise seeds 0-19 complete when this was written
     (scripts/hop_seeds.py)."""
     run = hop("stairs_human", speed=1.0, seed=seed)
     s = run.summary
