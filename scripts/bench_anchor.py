@@ -96,6 +96,11 @@ def measure(course, speed: float, max_time: float | None, repeats: int, record: 
         "bare_mj_step_batched_per_s": best["batched"],
         "closed_loop_ratio": closed / bare,
         "closed_loop_logged_ratio": best["logged"] / bare,
+        # The same ratio per repeat (each closed loop against the bare replay timed right
+        # after it): its median and spread show how much the machine moved meanwhile.
+        "closed_loop_ratio_per_repeat": [
+            c / b for c, b in zip(rates["closed"], rates["bare"], strict=True)
+        ],
         "closed_loop_ratio_vs_batched": closed / best["batched"],
         "real_time_factor": closed * res.timestep,
         "real_time_factor_wall": best["wall"] * res.timestep,
@@ -108,11 +113,13 @@ def measure(course, speed: float, max_time: float | None, repeats: int, record: 
 
 
 def _report(r: dict) -> None:
+    per = r["closed_loop_ratio_per_repeat"]
     print(
         f"{r['course']} at {r['speed']:g} m/s ({r['status']}): closed loop "
         f"{r['closed_loop_steps_per_s']:,.0f} steps/s vs bare mj_step "
         f"{r['bare_mj_step_per_s']:,.0f} steps/s (one call per step): ratio "
-        f"{r['closed_loop_ratio']:.2f} (target >= 0.75); with the CSV log "
+        f"{r['closed_loop_ratio']:.2f} (target >= 0.75; per repeat {min(per):.2f}-"
+        f"{max(per):.2f}, median {float(np.median(per)):.2f}); with the CSV log "
         f"{r['closed_loop_logged_ratio']:.2f}; vs bare mj_step(nstep=50) "
         f"{r['closed_loop_ratio_vs_batched']:.2f}; real-time factor "
         f"{r['real_time_factor']:.1f} (CPU time; {r['real_time_factor_wall']:.1f} by wall "
