@@ -41,6 +41,7 @@ from controllers.anchor_template import (
     slip_params_for,
     template_step,
 )
+from controllers.leg_kinematics import LegKinematics
 from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planner's constants)
     APPROACH_RESERVE,
     APPROACH_SPAN,
@@ -145,66 +146,18 @@ class PhaseController(StairsPlanner):
         self.fit = ResidualFit(gain=self.gains.fit_gain)
         self.phase = "III"
         self.hops: list[HopRecord] = []
-        lp = leg
-        self._masses = (lp.m1 + 0.5 * lp.segment_mass, lp.m2 + 0.5 * lp.segment_mass, lp.m3)
-        mh, mk, mf = self._masses
-        # Hip minus CoM height with the straight leg vertical: the template's point mass
-        # is the hip, its flight is the CoM's, so apex heights are CoM + this offset.
-        self._hip_offset = (mk * lp.upper_length + mf * (lp.l0 - lp.foot_radius)) / (mh + mk + mf)
+        self.kinematics = LegKinematics(leg)
+        self._hip_offset = self.kinematics.hip_offset
         self.phase_log: list[tuple[float, str]] = []
 
     # ----------------------------------------------------------------- helpers
-    def _leg_geometry(self, o) -> tuple[float, float]:
-        """Straight-leg length (m) and angle from the horizontal (rad), from the joints."""
-        length = self.leg.l0 - o.joint_pos[1] - o.joint_pos[3]
-        return length, math.pi / 2 - o.joint_pos[0]
-
-    def _foot_xz(self, o) -> tuple[float, float]:
-        """Sole position from the torso estimate and the joint angles (m)."""
-        lp = self.leg
-        hip, c1, knee, c2 = o.joint_pos
-        lu = lp.upper_length - c1
-        ll = lp.lower_length - c2
-        x = o.body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
-        z = o.body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
-        return x, z
-
-    def _com(self, o) -> tuple[float, float, float, float]:
-        """Centre of mass (x, z) and velocity (vx, vz) from the torso estimate and the joints.
-
-        The masses sit at the hip (m1 and the thigh), knee (m2 and the shank) and foot
-        centre (m3), as the leg's design places them (LegParams).
-        """
-        lp = self.leg
-        hip, c1, knee, c2 = o.joint_pos.tolist()
-        dhip, dc1, dknee, dc2 = o.joint_vel.tolist()
-        lu = lp.upper_length - c1
-        ll = lp.lower_length - lp.foot_radius - c2
-        s1, k1 = math.sin(hip), math.cos(hip)
-        s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
-        kx, kz = lu * s1, -lu * k1
-        kvx, kvz = -dc1 * s1 + lu * k1 * dhip, dc1 * k1 + lu * s1 * dhip
-        w = dhip - dknee
-        fx, fz = kx + ll * s2, kz - ll * k2
-        fvx, fvz = kvx - dc2 * s2 + ll * k2 * w, kvz + dc2 * k2 + ll * s2 * w
-        mh, mk, mf = self._masses
-        M = mh + mk + mf
-        bx, bz = o.body_pos
-        bvx, bvz = o.body_vel
-        return (
-            bx + (mk * kx + mf * fx) / M,
-            bz + (mk * kz + mf * fz) / M,
-            bvx + (mk * kvx + mf * fvx) / M,
-            bvz + (mk * kvz + mf * fvz) / M,
-        )
-
     def _fold_clear(self, o) -> bool:
         """May the knee fold? Folding swings the foot back: with a known course, wait until
         the sole is above the terrain behind it (a riser behind the foot on the way down)."""
         t = self._terrain
         if t is None or self._edges.size == 0:
             return True
-        fx, fz = self._foot_xz(o)
+        fx, fz = self.kinematics.foot_xz(o)
         el = self._edge_list
         behind = el[bisect_right(el, fx - self.leg.lower_length) : bisect_left(el, fx)]
         if not behind:
@@ -278,7 +231,7 @@ class PhaseController(StairsPlanner):
         self.touchdown_errors: list[float] = []
         self.cmd = JointCommand()
         self._cmd_key = None
-        com = self._com(o)
+        com = self.kinematics.com(o)
         self._vz_prev = com[3]
         if self.phase != "I" and com[3] <= 0.0:
             self._on_apex(o, com)  # starting at (or after) an apex: plan this flight now
@@ -302,7 +255,7 @@ class PhaseController(StairsPlanner):
         # the torso's (the swinging leg's masses move the CoM by well under 0.4 m/s).
         bvz = float(o.body_vel[1])
         if self.phase != "I" and -0.4 < bvz < 0.4:
-            com = self._com(o)
+            com = self.kinematics.com(o)
             vz = com[3]
         else:
             com = None
@@ -320,7 +273,7 @@ class PhaseController(StairsPlanner):
         if not self._planned and self.phase == "IIa" and o.foot_force <= 0.5 * g.touch_force:
             self._on_liftoff(o)  # ballistic from here: plan the next landing now
         if self.phase != "I" and self._vz_prev > 0.0 >= vz:
-            self._on_apex(o, com if com is not None else self._com(o))
+            self._on_apex(o, com if com is not None else self.kinematics.com(o))
         self._vz_prev = vz
         if (
             self.phase == "IIa"
@@ -420,8 +373,8 @@ class PhaseController(StairsPlanner):
 
     def _on_touchdown(self, o) -> None:
         self._enter("I", o.time)
-        length, alpha_meas = self._leg_geometry(o)
-        fx, fz = self._foot_xz(o)
+        length, alpha_meas = self.kinematics.geometry(o)
+        fx, fz = self.kinematics.foot_xz(o)
         ground = float(o.terrain(fx)) if o.terrain is not None else fz
         v = math.hypot(o.body_vel[0], o.body_vel[1])
         self._td_speed = v
@@ -480,7 +433,7 @@ class PhaseController(StairsPlanner):
         """First ballistic tick after liftoff: the coming apex is known exactly (the CoM
         flies a parabola), so the fit is updated and the next landing planned now, a whole
         flight before touchdown, leaving the swing time to settle on the angle."""
-        cx, cz, cvx, cvz = self._com(o)
+        cx, cz, cvx, cvz = self.kinematics.com(o)
         grav = self.leg.gravity
         t_up = max(0.0, cvz) / grav
         z = cz + 0.5 * max(0.0, cvz) ** 2 / grav + self._hip_offset

@@ -1,0 +1,67 @@
+"""Where the jointed leg's parts are, from what the robot senses (its joint encoders and
+the torso estimate) and its design data (``LegParams``): straight-leg length and angle,
+the sole position, the centre of mass and its velocity. Units: m, m/s, rad."""
+
+from __future__ import annotations
+
+import math
+
+
+class LegKinematics:
+    """Planar kinematics of the leg (hip, upper spring, knee, lower spring joints).
+
+    The masses sit at the hip (m1 and half the segments), the knee (m2 and the shank's
+    half) and the foot centre (m3), as the leg's design places them.
+    """
+
+    def __init__(self, leg) -> None:
+        self.leg = leg
+        self.masses = (leg.m1 + 0.5 * leg.segment_mass, leg.m2 + 0.5 * leg.segment_mass, leg.m3)
+        mh, mk, mf = self.masses
+        #: Hip minus CoM height (m) with the straight leg vertical: the template's point
+        #: mass is the hip, its flight is the CoM's, so apex heights are CoM + this offset.
+        self.hip_offset = (mk * leg.upper_length + mf * (leg.l0 - leg.foot_radius)) / (mh + mk + mf)
+
+    def geometry(self, o) -> tuple[float, float]:
+        """Straight-leg length (m) and angle from the horizontal (rad), from the joints."""
+        length = self.leg.l0 - o.joint_pos[1] - o.joint_pos[3]
+        return length, math.pi / 2 - o.joint_pos[0]
+
+    def foot_xz(self, o) -> tuple[float, float]:
+        """Sole position from the torso estimate and the joint angles (m)."""
+        lp = self.leg
+        hip, c1, knee, c2 = o.joint_pos
+        lu = lp.upper_length - c1
+        ll = lp.lower_length - c2
+        x = o.body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
+        z = o.body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
+        return x, z
+
+    def com(self, o) -> tuple[float, float, float, float]:
+        """Centre of mass (x, z) and velocity (vx, vz) from the torso estimate and the joints.
+
+        The masses sit at the hip (m1 and the thigh), knee (m2 and the shank) and foot
+        centre (m3), as the leg's design places them (LegParams).
+        """
+        lp = self.leg
+        hip, c1, knee, c2 = o.joint_pos.tolist()
+        dhip, dc1, dknee, dc2 = o.joint_vel.tolist()
+        lu = lp.upper_length - c1
+        ll = lp.lower_length - lp.foot_radius - c2
+        s1, k1 = math.sin(hip), math.cos(hip)
+        s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
+        kx, kz = lu * s1, -lu * k1
+        kvx, kvz = -dc1 * s1 + lu * k1 * dhip, dc1 * k1 + lu * s1 * dhip
+        w = dhip - dknee
+        fx, fz = kx + ll * s2, kz - ll * k2
+        fvx, fvz = kvx - dc2 * s2 + ll * k2 * w, kvz + dc2 * k2 + ll * s2 * w
+        mh, mk, mf = self.masses
+        M = mh + mk + mf
+        bx, bz = o.body_pos
+        bvx, bvz = o.body_vel
+        return (
+            bx + (mk * kx + mf * fx) / M,
+            bz + (mk * kz + mf * fz) / M,
+            bvx + (mk * kvx + mf * fvx) / M,
+            bvz + (mk * kvz + mf * fvz) / M,
+        )
