@@ -5,9 +5,10 @@ Phases (names as logged):
 * ``I`` stance: the knee motor holds the knee straight (PD pushing into the straight
   stop), the hip is free (zero torque) so the leg pivots on the foot; at maximum
   compression (the springs' compression rate turns negative) the thrust actuator
-  applies ``F = E_in / c1_b`` until liftoff, ``c1_b`` the upper spring's compression
-  at the bottom: the work ``F c1_b`` is the energy the deadbeat asked for plus the
-  expected loss. ``F / k1`` is the rest-length shift of the series leg.
+  applies ``F = E / (eta c1_b)`` until liftoff (a pull for negative ``E``), ``c1_b`` the
+  upper spring's compression at the bottom, ``E`` the energy the deadbeat asked for plus
+  the expected loss, ``eta`` the learnt efficiency of pushing (or pulling).
+  ``F / k1`` is the rest-length shift of the series leg.
 * ``IIa`` flight after liftoff: the knee rotor folds the shank while the hip drives
   the thigh to vertical (stair clearance).
 * ``IIb``: swing the thigh to the touchdown angle and extend the knee.
@@ -15,14 +16,17 @@ Phases (names as logged):
 
 Transitions use sensed quantities only: foot touch force (touchdown/liftoff), spring
 compression and rate (bottom of stance), joint angles (II a -> II b -> III) and the
-sign of the body's vertical velocity (apex). At every apex the running deadbeat of the
-SLIP template fitted to this leg (:mod:`controllers.anchor_template`) picks the
-touchdown angle and the energy for the landing ground at the predicted foothold
-(the course height when the course is known; the last sensed foothold height when
-blind). On stairs the foothold is kept a margin away from nosings/risers by adjusting
-the speed/height targets of this hop. Per hop the controller records the template's
-predicted next apex and the measured one (:attr:`PhaseController.hops`). The planning
-(deadbeat, stairs footholds, terrain map) lives in :mod:`controllers.stairs_planner`.
+sign of the body's vertical velocity (apex). At liftoff (the coming apex is ballistic)
+the running deadbeat of the SLIP template fitted to this leg
+(:mod:`controllers.anchor_template`) picks the touchdown angle and the energy for the
+landing ground at the predicted foothold (the course height when the course is known;
+the last sensed foothold height when blind); the landing is planned again at the apex
+when the apex reached is off that prediction. On stairs the foothold is kept a margin
+away from nosings/risers. After each stance the thrust efficiencies and the residual fit
+learn from separate parts of the apex error. Per hop the controller records the
+template's predicted next apex and the measured one (:attr:`PhaseController.hops`). The
+planning (deadbeat, stairs footholds, terrain map) lives in
+:mod:`controllers.stairs_planner`.
 """
 
 from __future__ import annotations
