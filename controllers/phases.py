@@ -5,10 +5,11 @@ Phases (names as logged):
 * ``I`` stance: the knee motor holds the knee straight (PD pushing into the straight
   stop), the hip is free (zero torque) so the leg pivots on the foot; at maximum
   compression (the springs' compression rate turns negative) the thrust actuator
-  applies ``F = E / (eta c1_b)`` until liftoff (a pull for negative ``E``), ``c1_b`` the
-  upper spring's compression at the bottom, ``E`` the energy the deadbeat asked for plus
-  the expected loss, ``eta`` the learnt efficiency of pushing (or pulling).
-  ``F / k1`` is the rest-length shift of the series leg.
+  applies the constant ``F`` that the leg's calibrated stance model
+  (:mod:`controllers.anchor_calibration`) says delivers the energy the deadbeat asked
+  for, until liftoff (a pull when energy must go), given the upper spring's compression
+  at the bottom and the touchdown speed and angle. ``F / k1`` is the rest-length shift
+  of the series leg.
 * ``IIa`` flight after liftoff: the knee rotor folds the shank while the hip drives
   the thigh to vertical (stair clearance).
 * ``IIb``: swing the thigh to the touchdown angle and extend the knee.
@@ -22,8 +23,8 @@ the running deadbeat of the SLIP template fitted to this leg
 landing ground at the predicted foothold (the course height when the course is known;
 the last sensed foothold height when blind); the landing is planned again at the apex
 when the apex reached is off that prediction. On stairs the foothold is kept a margin
-away from nosings/risers. After each stance the thrust efficiencies and the residual fit
-learn from separate parts of the apex error. Per hop the controller records the
+away from nosings/risers. After each stance the residual fit learns what the calibrated
+stance model left of the apex error. Per hop the controller records the
 template's predicted next apex and the measured one (:attr:`PhaseController.hops`). The
 planning (deadbeat, stairs footholds, terrain map) lives in
 :mod:`controllers.stairs_planner`.
@@ -37,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.anchor_calibration import AnchorCalibration
 from controllers.anchor_template import (
     ResidualFit,
     WarmDeadbeat,
@@ -69,6 +71,10 @@ PHASES = ("I", "IIa", "IIb", "III")
 SHORT_FLIGHT = 0.35
 #: Time (s) over which the stance thrust ramps in.
 THRUST_RAMP = 0.015
+#: Time (s) after liftoff over which the thrust ramps out. A pull holds the upper spring
+#: compressed by F / k1 as the foot leaves; let go at once, the spring throws the foot
+#: back onto the tread (centimetres of apex); ramped out, it extends in the air.
+THRUST_RELEASE = 0.08
 #: Apex deviations from the liftoff prediction (m, m, m/s: height, hip x, speed) beyond
 #: which the landing is planned again at the apex. Ordinary flights stay within about
 #: 1.5 mm, 1 cm and 0.005 m/s (the swinging leg moves the hip against the CoM); a foot
@@ -76,8 +82,6 @@ THRUST_RAMP = 0.015
 REPLAN_HEIGHT = 0.005
 REPLAN_X = 0.02
 REPLAN_SPEED = 0.02
-#: Thrust work (J) above which a hop updates the fitted thrust efficiency.
-EFFICIENCY_MIN_WORK = 60.0
 
 
 @dataclass(frozen=True)
@@ -138,11 +142,22 @@ class PhaseController(StairsPlanner):
     ``gains``: :class:`PhaseGains`; ``edges``: x positions (m) of stair nosings/risers
     to keep footholds away from (None: found from the terrain map when one is given);
     ``deadbeat``: a callable with :func:`running_deadbeat`'s signature (a
-    ``RunningDeadbeatTable`` is faster).
+    ``RunningDeadbeatTable`` is faster); ``calibration``: the leg's
+    :class:`AnchorCalibration` (default: the stored one when it is for ``leg``, else the
+    uncalibrated prior).
     """
 
-    def __init__(self, leg, gains: PhaseGains | None = None, *, edges=None, deadbeat=None):
+    def __init__(
+        self,
+        leg,
+        gains: PhaseGains | None = None,
+        *,
+        edges=None,
+        deadbeat=None,
+        calibration: AnchorCalibration | None = None,
+    ):
         self.leg = leg
+        self.calibration = calibration or AnchorCalibration.for_leg(leg)
         self.gains = gains or PhaseGains()
         self.template = slip_params_for(leg)
         self.deadbeat = deadbeat or WarmDeadbeat()
@@ -214,6 +229,8 @@ class PhaseController(StairsPlanner):
         self._alpha = math.radians(75.0)
         self._energy = 0.0
         self._thrust = 0.0
+        self._released = True  #: the last stance's thrust has ramped out
+        self._thrust_lo = 0.0
         self._bottom = False
         self._rate_prev = 0.0
         self._current: HopRecord | None = None
@@ -223,9 +240,10 @@ class PhaseController(StairsPlanner):
         self._liftoff_vx = 0.0  # signed CoM speed at the last liftoff (m/s)
         self._liftoff_time = -math.inf
         self._planned = False
-        self._efficiency = 1.0  #: fitted share of the thrust's work the stance keeps
-        #: fitted energy the stance loses per joule of the pull's (negative) work
-        self._removal_efficiency = 1.0
+        self._c1b = math.nan  #: the upper spring's compression at this stance's bottom (m)
+        self._impact = 0.0  #: this stance's impact loss estimate (J)
+        self._damping = 0.0  #: and its damping loss estimate (J)
+        self._fit_h = self.fit.height  #: height offset (m) the current plan aims with
         self._saturated = False  #: this stance asked the thrust for more than it has
         self._work = 0.0
         self._bottom_time = 0.0
@@ -245,7 +263,7 @@ class PhaseController(StairsPlanner):
         # Fast paths: the long stretches where nothing can change (phase III away from the
         # apex, waiting for touchdown; stance after the thrust ramp, waiting for liftoff).
         ph = self.phase
-        if ph == "III":
+        if ph == "III" and self._released:
             if o.foot_force <= g.touch_force:
                 bvz = o.body_vel[1]
                 if not -0.4 < bvz < 0.4:
@@ -270,7 +288,8 @@ class PhaseController(StairsPlanner):
             self._on_touchdown(o)
         elif self.phase == "I" and not touching and self._bottom:
             self._enter("IIa", o.time)
-            self._thrust = 0.0
+            self._released = False
+            self._thrust_lo = self._thrust  # the thrust at liftoff, ramped out from here
             self._liftoff_time = float(o.time)
             self._planned = False
             self._fold = self._fold_for(float(o.body_pos[0]))
@@ -308,19 +327,25 @@ class PhaseController(StairsPlanner):
                 ramp = min(1.0, (o.time - self._bottom_time) / THRUST_RAMP)
                 self._thrust = ramp * self._thrust_full
                 self._ramped = ramp >= 1.0
-            key = (ph, self._thrust)
-        elif ph == "IIa":
-            fold = self._fold if self._fold_clear(o) else 0.0
-            key = (ph, fold)
+            key = (ph, self._thrust, 0.0)
         else:
-            key = (ph, target_hip)
+            if not self._released:
+                left = 1.0 - (o.time - self._liftoff_time) / THRUST_RELEASE
+                self._thrust = self._thrust_lo * max(0.0, left)
+                self._released = left <= 0.0
+            if ph == "IIa":
+                key = (ph, self._fold if self._fold_clear(o) else 0.0, self._thrust)
+            else:
+                key = (ph, target_hip, self._thrust)
         if key != self._cmd_key:
             self._cmd_key = key
-            self._set_command(ph, key[1])
+            self._set_command(ph, key[1], key[2])
         return self.cmd
 
-    def _set_command(self, ph: str, value: float) -> None:
-        """Servo set-points and gains for phase ``ph`` (actuator order hip, knee, thrust)."""
+    def _set_command(self, ph: str, value: float, thrust: float) -> None:
+        """Servo set-points and gains for phase ``ph`` (actuator order hip, knee, thrust):
+        ``value`` the thrust in stance, the knee fold in IIa, the hip target after;
+        ``thrust`` (N) the thrust ramping out in flight."""
         g = self.gains
         c = self.cmd
         f, t, kp, kd = c.force, c.target, c.kp, c.kd
@@ -333,7 +358,10 @@ class PhaseController(StairsPlanner):
         if ph == "I":
             f[1] = -g.knee_hold  # press the straight knee onto its stop; hip free
             f[2] = value  # thrust
-        elif ph == "IIa":
+            c.changed()
+            return
+        f[2] = thrust
+        if ph == "IIa":
             kp[0], kd[0] = g.hip_kp, g.hip_kd  # thigh to vertical
             t[1] = value
         else:
@@ -351,29 +379,13 @@ class PhaseController(StairsPlanner):
             self._current.phases.append(phase)
 
     def _thrust_for(self, c1_bottom: float) -> float:
-        """Thrust (N) from the bottom of stance to liftoff: its work ``F c1_b`` times the
-        fitted efficiency is the stance energy asked for."""
-        lim = self.leg.thrust_force_limit
-        e = self._energy
-        self._saturated = False
-        if c1_bottom < 1e-4:
-            self._saturated = e != 0.0
-            return 0.0
-        if e >= 0.0:
-            f_ask = e / (self._efficiency * c1_bottom)
-            self._saturated = f_ask > lim
-            f = float(min(f_ask, lim))
-            self._work = f * c1_bottom
-            return f
-        # Removing energy: a pull F holds the upper spring at F / k1 at liftoff, so its
-        # work is -F (c1_b - F / k1): the smaller root, at most k1 c1_b^2 / 4.
-        kc = self.leg.k1 * c1_bottom
-        disc = kc * kc - 4.0 * self.leg.k1 * (-e / self._removal_efficiency)
-        f = 0.5 * (kc - math.sqrt(disc)) if disc > 0.0 else 0.5 * kc
-        self._saturated = disc <= 0.0 or f > lim
-        f = min(f, lim)
-        self._work = -f * (c1_bottom - f / self.leg.k1)
-        return -float(f)
+        """Thrust (N) from the bottom of stance to liftoff, at upper-spring compression
+        ``c1_bottom`` (m): the calibrated model's thrust for the stance energy asked for."""
+        self._c1b = c1_bottom
+        f, self._work, self._saturated = self.calibration.thrust_for(
+            self._energy, c1_bottom, self._impact, self._damping
+        )
+        return f
 
     def _on_touchdown(self, o) -> None:
         self._enter("I", o.time)
@@ -382,16 +394,18 @@ class PhaseController(StairsPlanner):
         ground = float(o.terrain(fx)) if o.terrain is not None else fz
         v = math.hypot(o.body_vel[0], o.body_vel[1])
         self._td_speed = v
+        self._thrust = 0.0
+        self._released = True
         self._bottom = False
         self._ramped = False
         self._rate_prev = 0.0
         self._work = 0.0
-        # Energy for this stance: template input plus the expected losses.
-        self._energy = (
-            self._template_energy
-            + impact_loss(self.leg, v)
-            + damping_loss(self.leg, self.template, v, alpha_meas)
-        )
+        self._c1b = math.nan
+        # The stance energy the template asked for and the loss estimates the calibrated
+        # stance model reads (at the sensed touchdown speed and angle).
+        self._energy = self._template_energy
+        self._impact = impact_loss(self.leg, v)
+        self._damping = damping_loss(self.leg, self.template, v, alpha_meas)
         rec = self._current
         if rec is not None:
             rec.touchdown_angle = alpha_meas
@@ -459,44 +473,73 @@ class PhaseController(StairsPlanner):
             self._fold = min(self._fold, self.gains.fold_angle_level)
 
     def _learn_from_stance(self, prev: HopRecord, vx: float) -> None:
-        """Update the leg's model from the stance just ended (``prev``: its plan, with the
-        ballistic apex it reached; ``vx`` m/s).
-
-        Two parts, so that neither corrects what the other already does. The thrust's
-        efficiency (energy the template sees per joule of thrust work, one for pushing and
-        one for pulling) comes from the energy error: the stance delivered ``eta w - loss``
-        where the plan expected ``energy_input`` (saturated stances included: their work
-        ``w`` is what the capped thrust did). The residual fit then learns what remains: the
-        reached apex against the template's step for the energy the updated efficiency
-        says was delivered, at the measured touchdown angle and landing ground.
+        """Record the stance just ended on its plan ``prev`` (the ballistic apex it reached is
+        set; ``vx`` m/s) and update the residual fit: the reached apex against the
+        template's step for the energy the calibrated model says was delivered, at the
+        measured touchdown angle and landing ground, plus the calibrated apex offset.
         """
-        tp = self.template
-        err = tp.energy(prev.ballistic_apex, vx) - tp.energy(
-            prev.predicted_apex, prev.predicted_speed
-        )
+        tp, cal = self.template, self.calibration
         w = self._work
-        asked = self._energy  # template input plus expected losses, J
-        loss = asked - prev.energy_input
-        if w > EFFICIENCY_MIN_WORK:
-            eta = min(1.2, max(0.5, (err + asked) / w))
-            self._efficiency += 0.5 * (eta - self._efficiency)
-        elif w < -EFFICIENCY_MIN_WORK:
-            eta = min(2.0, max(0.5, (err + asked) / w))
-            self._removal_efficiency += 0.5 * (eta - self._removal_efficiency)
-        eff = self._efficiency if w >= 0.0 else self._removal_efficiency
-        delivered = eff * w - loss if w != 0.0 else prev.energy_input
+        prev.thrust_work = w
+        prev.c1_bottom = self._c1b
+        prev.loss_impact = self._impact
+        prev.loss_damping = self._damping
+        # The template's energy change from the apex before to the ballistic apex after
+        # (heights from a common datum: the grounds they were measured above).
+        prev.delivered_energy = tp.energy(prev.ballistic_apex + self._ground, vx) - tp.energy(
+            prev.apex_height + prev.ground, prev.speed
+        )
+        model = cal.delivered(w, abs(prev.thrust), self._impact, self._damping)
+        prev.model_energy = model
         alpha = prev.touchdown_angle if math.isfinite(prev.touchdown_angle) else prev.alpha
         land = prev.foothold_ground if math.isfinite(prev.foothold_ground) else prev.landing_ground
-        step = template_step(tp, prev.apex_height, prev.speed, alpha, land - prev.ground, delivered)
+        step = template_step(tp, prev.apex_height, prev.speed, alpha, land - prev.ground, model)
         if math.isfinite(step.apex_height):
-            self.fit.update(prev.ballistic_apex - step.apex_height, vx - step.speed)
+            offset = cal.apex_height_offset(step.speed)
+            self.fit.update(prev.ballistic_apex - step.apex_height - offset, vx - step.speed)
         else:
-            self.fit.update(prev.ballistic_apex - prev.predicted_apex, vx - prev.predicted_speed)
+            offset = cal.apex_height_offset(max(0.0, prev.predicted_speed))
+            self.fit.update(
+                prev.ballistic_apex - prev.predicted_apex - offset, vx - prev.predicted_speed
+            )
+
+    def _limit_to_thrust(self, rec: HopRecord) -> None:
+        """A plan asking the thrust for more than it has (level-ground deadbeat, moved
+        footholds and the stairs' last resorts do not check) gets the most it has, and the
+        template's prediction for that: the landing is the same, the prediction honest."""
+        if not math.isfinite(rec.alpha):
+            return
+        tp, a, h = self.template, rec.alpha, rec.landing_ground - rec.ground
+        y, v = rec.apex_height, rec.speed
+        step = template_step(tp, y, v, a, h, rec.energy_input)
+        if not math.isfinite(step.bottom_length):
+            return
+        drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
+        v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
+        need, lim = self._stance_need(rec.energy_input, step.bottom_length, v_td, a)
+        if abs(need) <= lim:
+            return
+        e = rec.energy_input - need + math.copysign(lim, need)
+        step = template_step(tp, y, v, a, h, e)
+        if not math.isfinite(step.apex_height):
+            return
+        rec.energy_input = e
+        rec.predicted_apex = float(step.apex_height)
+        rec.predicted_speed = float(step.speed)
+        rec.fitted_speed = rec.predicted_speed + self.fit.speed
+        rec.message += "; thrust-limited"
 
     def _plan_from(self, x: float, y: float, vx: float, o, apex_time: float | None = None):
         if self.hops:
             self._stride = min(2.0, max(0.2, x - self.hops[-1].apex_x))
+        # The calibrated apex offset grows with the next apex's speed: plans aim with it at
+        # this hop's target speed; the record predicts with the speed the plan gives.
+        cal = self.calibration
+        self._fit_h = self.fit.height + cal.apex_height_offset(self._stair_speed(x))
         rec = self._plan(x, y, vx, o)
+        self._limit_to_thrust(rec)
+        rec.fitted_apex = rec.predicted_apex + self.fit.height
+        rec.fitted_apex += cal.apex_height_offset(max(0.0, rec.predicted_speed))
         if apex_time is not None:
             rec.apex_time = apex_time
         rec.phases.append(self.phase)  # the phase the plan was made in

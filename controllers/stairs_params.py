@@ -40,6 +40,10 @@ LOOKAHEAD_CANDIDATES = 15
 APPROACH_RESERVE = 0.2
 #: Largest height change (m) per hop on stairs (the thrust's energy per stance).
 MAX_RISE_PER_HOP = 0.2
+#: Share of the thrust's reach (the calibrated model's most a push adds or a pull removes
+#: at the planned compression) a stairs plan may use; the rest is margin for the
+#: model's error and the compression's.
+ENERGY_SHARE = 0.9
 #: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
 #: every foothold found does, the planner falls back to a foothold behind the hip.
 STALL_SPEED = 0.1

@@ -12,7 +12,8 @@ the stance energy model is :mod:`controllers.stance_energy`, the constants
 (:mod:`controllers.stairs_search`), with the Python one
 (:mod:`controllers.stairs_reference`) as its reference and fallback. :class:`StairsPlanner`
 is a mixin: it reads the controller's state (``leg``, ``gains``, ``template``, ``fit``,
-``deadbeat``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``, ``_efficiency``) and
+``deadbeat``, ``calibration``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``,
+``_fit_h``) and
 returns :class:`HopRecord` plans.
 """
 
@@ -31,6 +32,7 @@ from controllers.stairs_params import (  # noqa: F401  (re-exported: the planner
     APPROACH_RESERVE,
     APPROACH_SPAN,
     BACKWARD_BRAKE_REACH,
+    ENERGY_SHARE,
     HOP_IN_PLACE_ALPHA,
     LOOKAHEAD_CANDIDATES,
     MAX_RISE_PER_HOP,
@@ -80,6 +82,13 @@ class HopRecord:
     thrust: float = 0.0  #: thrust commanded from the bottom of stance (N)
     saturated: bool = False  #: the stance asked the thrust for more than its limit
     replanned: bool = False  #: planned again at the apex (the flight left the liftoff plan)
+    thrust_work: float = math.nan  #: the thrust's work as the stance model reckons it (J)
+    c1_bottom: float = math.nan  #: the upper spring's sensed compression at the bottom (m)
+    loss_impact: float = math.nan  #: the foot impact's loss estimate at touchdown (J)
+    loss_damping: float = math.nan  #: the dampers' loss estimate (J)
+    #: template energy change from this apex to the ballistic apex after the stance (J)
+    delivered_energy: float = math.nan
+    model_energy: float = math.nan  #: the calibrated model's estimate of it (J)
     phases: list[str] = field(default_factory=list)
 
 
@@ -149,13 +158,13 @@ class StairsPlanner(ReferenceStairsSearch):
             # that landing the stance energy for the apex target (its speed then differs;
             # the next hop corrects it).
             a2, fx2 = self._safe_alpha(
-                x, y, v, base, alpha, target=yt - self.fit.height, speed=v_here - self.fit.speed
+                x, y, v, base, alpha, target=yt - self._fit_h, speed=v_here - self.fit.speed
             )
             if a2 is not None:
                 alpha, fx, feasible = a2, fx2, False
                 h = float(terrain(fx)) - base
                 message = f"foothold moved off a stair edge (alpha {math.degrees(a2):.1f} deg)"
-                sol = self._energy_for_apex(y, v, a2, h, yt - self.fit.height)
+                sol = self._energy_for_apex(y, v, a2, h, yt - self._fit_h)
                 if sol is not None:
                     energy, r2 = sol
                     pred_y, pred_v = float(r2.apex_height), float(r2.speed)
@@ -175,7 +184,7 @@ class StairsPlanner(ReferenceStairsSearch):
             energy_input=energy,
             predicted_apex=pred_y,
             predicted_speed=pred_v,
-            fitted_apex=pred_y + self.fit.height,
+            fitted_apex=pred_y + self._fit_h,
             fitted_speed=pred_v + self.fit.speed,
             feasible=feasible,
             message=message,
@@ -200,7 +209,7 @@ class StairsPlanner(ReferenceStairsSearch):
         h = 0.0
         if self._terrain is not None:
             h = self._height(x + self.leg.l0 * math.cos(a)) - base
-        sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
+        sol = self._energy_for_apex(y, v, a, h, yt - self._fit_h)
         if sol is None:
             e, r = 0.0, template_step(self.template, y, v, a, h, 0.0)
         else:
@@ -256,7 +265,7 @@ class StairsPlanner(ReferenceStairsSearch):
         template, leg or gains changing rebuilds them). None without a reset table."""
         if self._table_np is None:
             return None
-        key = (self._table_np, self._edges, self.template, self.leg, self.gains)
+        key = (self._table_np, self._edges, self.template, self.leg, self.gains, self.calibration)
         c = self._search_cache
         if c is not None and all(a is b for a, b in zip(c[0], key, strict=True)):
             return c[1]
@@ -265,7 +274,7 @@ class StairsPlanner(ReferenceStairsSearch):
         terrain = ss.search_terrain(
             self._table_np, self._run_end, self._steps, self._edge_list, self._edge_side
         )
-        tp, lp, g = self.template, self.leg, self.gains
+        tp, lp, g, cal = self.template, self.leg, self.gains, self.calibration
         _, m3, omega, c_eff = self._loss_constants()
         _, _, _, _, _, dt, tmax = self._secant_consts()
         params = ss.search_params(
@@ -292,6 +301,13 @@ class StairsPlanner(ReferenceStairsSearch):
             m3=m3,
             omega=omega,
             c_eff=c_eff,
+            **{
+                f"{sign}_{k}": v
+                for sign, coef in (("push", cal.push), ("pull", cal.pull))
+                for k, v in zip("abcde", coef, strict=True)
+            },
+            compression_0=cal.compression[0],
+            compression_1=cal.compression[1],
         )
         up = np.array(STAIR_APEX_UP, dtype=float)
         down = np.array(STAIR_APEX_DOWN, dtype=float)
@@ -302,7 +318,15 @@ class StairsPlanner(ReferenceStairsSearch):
     _search_cache = None
 
     def _stair_table(
-        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+        self,
+        x,
+        y,
+        v,
+        base,
+        fine: bool,
+        energy_share: float = ENERGY_SHARE,
+        bound=None,
+        keep: int = 1,
     ) -> np.ndarray:
         """:meth:`_stair_options_reference` as a table (one row per yielded candidate, in
         yield order; columns :data:`stairs_search.SCORE` ... and the template result from
@@ -323,9 +347,8 @@ class StairsPlanner(ReferenceStairsSearch):
                 math.inf if bound is None else float(bound[0]),
                 int(keep),
                 float(self._stair_speed(x)),
-                float(self.fit.height),
+                float(self._fit_h),
                 float(self.fit.speed),
-                float(self._efficiency),
                 params,
                 up,
                 down,
@@ -347,7 +370,15 @@ class StairsPlanner(ReferenceStairsSearch):
         return np.array(rows, dtype=float).reshape(len(rows), ss.N_COLUMNS)
 
     def _stair_options(
-        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+        self,
+        x,
+        y,
+        v,
+        base,
+        fine: bool,
+        energy_share: float = ENERGY_SHARE,
+        bound=None,
+        keep: int = 1,
     ):
         """:meth:`_stair_options_reference`'s tuples from :meth:`_stair_table` (``bound``
         holds the final bound once the table is made, not while it is iterated)."""
@@ -392,7 +423,7 @@ class StairsPlanner(ReferenceStairsSearch):
             room = best - scores[i]
             nxt = self._stair_table(
                 x + r[ss.R_NEXT_APEX_X],
-                r[ss.R_APEX] + self.fit.height,
+                r[ss.R_APEX] + self._fit_h,
                 max(0.0, r[ss.R_SPEED] + self.fit.speed),
                 c[ss.LEVEL],
                 fine=False,
@@ -416,7 +447,7 @@ class StairsPlanner(ReferenceStairsSearch):
             energy_input=float(e),
             predicted_apex=float(r.apex_height),
             predicted_speed=float(r.speed),
-            fitted_apex=float(r.apex_height) + self.fit.height,
+            fitted_apex=float(r.apex_height) + self._fit_h,
             fitted_speed=float(r.speed) + self.fit.speed,
             feasible=True,
             message="ok (stairs: foothold first)",
@@ -461,7 +492,7 @@ class StairsPlanner(ReferenceStairsSearch):
 
     def _solve(self, y, v, h, yt, vt):
         # Ask the template for the target corrected by the fitted residual.
-        yt_c = yt - self.fit.height
+        yt_c = yt - self._fit_h
         vt_c = max(0.0, vt - self.fit.speed)
         return self.deadbeat(self.template, y, v, h, yt_c, vt_c)
 

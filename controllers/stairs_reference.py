@@ -15,6 +15,7 @@ import numpy as np
 
 from controllers.stairs_kernels import _alpha_for_foot
 from controllers.stairs_params import (
+    ENERGY_SHARE,
     NEXT_RISE_SPAN,
     STAIR_ALPHA_MAX,
     STAIR_ALPHA_MIN,
@@ -103,7 +104,15 @@ class ReferenceStairsSearch(StanceEnergy, TerrainMap):
                         yield (xf, a, h, lvl, yt, dist)
 
     def _stair_options_reference(
-        self, x, y, v, base, fine: bool, energy_share: float = 0.8, bound=None, keep: int = 1
+        self,
+        x,
+        y,
+        v,
+        base,
+        fine: bool,
+        energy_share: float = ENERGY_SHARE,
+        bound=None,
+        keep: int = 1,
     ):
         """The candidates of :meth:`_stair_candidates_reference` the thrust can power, with their
         stance energy and template step: (score, foot x, alpha, relative ground, level,
@@ -126,18 +135,13 @@ class ReferenceStairsSearch(StanceEnergy, TerrainMap):
             if bound is not None:
                 if 3.0 * max(0.0, 0.1 - dist) + 0.3 * max(0.0, yt - ta) >= bound[0]:
                     continue
-            sol = self._energy_for_apex(y, v, a, h, yt - self.fit.height)
+            sol = self._energy_for_apex(y, v, a, h, yt - self._fit_h)
             if sol is None:
                 continue
             e, r = sol
             drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
             v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
-            imp, damp = self._stance_losses(v_td, a)
-            need = e + imp + damp
-            if need >= 0.0:
-                lim = self._stance_energy_limit(r.bottom_length)
-            else:
-                lim = self._stance_removal_limit(r.bottom_length)
+            need, lim = self._stance_need(e, r.bottom_length, v_td, a)
             if abs(need) > energy_share * lim:
                 continue
             score = (

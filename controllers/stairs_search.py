@@ -45,7 +45,9 @@ N_COLUMNS = RESULT + 16
 R_APEX, R_SPEED, R_NEXT_APEX_X, R_BOTTOM_LENGTH = 1, 2, 9, 12
 
 #: Entries of the parameter array of :func:`stair_search` (see :func:`search_params`):
-#: gains, planner constants, template (``tp``) and leg (``leg``) data, loss constants.
+#: gains, planner constants, template (``tp``) and leg (``leg``) data, loss constants and
+#: the calibrated stance model's push and pull coefficients
+#: (:data:`controllers.anchor_calibration.TERMS`).
 PARAM_NAMES = (
     "target_apex",
     "nosing_margin",
@@ -70,6 +72,18 @@ PARAM_NAMES = (
     "m3",
     "omega",
     "c_eff",
+    "push_a",
+    "push_b",
+    "push_c",
+    "push_d",
+    "push_e",
+    "pull_a",
+    "pull_b",
+    "pull_c",
+    "pull_d",
+    "pull_e",
+    "compression_0",
+    "compression_1",
 )
 (
     P_TARGET_APEX,
@@ -95,6 +109,18 @@ PARAM_NAMES = (
     P_M3,
     P_OMEGA,
     P_C_EFF,
+    P_PUSH_A,
+    P_PUSH_B,
+    P_PUSH_C,
+    P_PUSH_D,
+    P_PUSH_E,
+    P_PULL_A,
+    P_PULL_B,
+    P_PULL_C,
+    P_PULL_D,
+    P_PULL_E,
+    P_COMPRESSION_0,
+    P_COMPRESSION_1,
 ) = range(len(PARAM_NAMES))
 
 #: The reference table's level test (:data:`controllers.terrain_map._CELL_EDGE`).
@@ -338,20 +364,46 @@ def _foothold_ok(fx, alpha, ground, x0, z0, v, p, edges, sides):
 # ------------------------------------------------------------------ energy terms
 @njit(cache=True)
 def _c1_bottom(bottom_length, p):
-    return (p[P_SERIES_STIFFNESS] / p[P_K1]) * _pmax(0.0, p[P_LEG_L0] - bottom_length)
+    """``StanceEnergy._c1_bottom`` (m)."""
+    share = (p[P_SERIES_STIFFNESS] / p[P_K1]) * _pmax(0.0, p[P_LEG_L0] - bottom_length)
+    return _pmax(0.0, p[P_COMPRESSION_0] + p[P_COMPRESSION_1] * share)
 
 
 @njit(cache=True)
-def _energy_limit(bottom_length, efficiency, p):
+def _push_limit(c1_b, p):
+    """``AnchorCalibration.push_limit`` (N)."""
+    a, b = p[P_PUSH_A], p[P_PUSH_B]
+    f = p[P_THRUST_LIMIT]
+    if b < 0.0:
+        f = _pmin(f, a * c1_b * p[P_K1] / (-2.0 * b))
+    return f
+
+
+@njit(cache=True)
+def _pull_limit(c1_b, p):
+    """``AnchorCalibration.pull_limit`` (N)."""
+    a, b = p[P_PULL_A], p[P_PULL_B]
+    f = _pmin(p[P_THRUST_LIMIT], 0.5 * p[P_K1] * c1_b)
+    if a + b > 0.0:
+        f = _pmin(f, a * c1_b * p[P_K1] / (2.0 * (a + b)))
+    return f
+
+
+@njit(cache=True)
+def _energy_limit(bottom_length, p):
     """``StairsPlanner._stance_energy_limit`` (J)."""
-    return p[P_THRUST_LIMIT] * _c1_bottom(bottom_length, p) * efficiency
+    c1_b = _c1_bottom(bottom_length, p)
+    f = _push_limit(c1_b, p)
+    return p[P_PUSH_A] * f * c1_b + p[P_PUSH_B] * f * f / p[P_K1]
 
 
 @njit(cache=True)
 def _removal_limit(bottom_length, p):
     """``StairsPlanner._stance_removal_limit`` (J)."""
     c1_b = _c1_bottom(bottom_length, p)
-    return 0.25 * p[P_K1] * c1_b * c1_b
+    f = _pull_limit(c1_b, p)
+    a, b = p[P_PULL_A], p[P_PULL_B]
+    return a * f * c1_b - (a + b) * f * f / p[P_K1]
 
 
 @njit(cache=True)
@@ -362,8 +414,18 @@ def _stance_losses(v_td, alpha, p):
 
 
 @njit(cache=True)
-def _energy_estimate(y, v, a, h, efficiency, p):
-    """``StairsPlanner._energy_estimate``: (losses, energy limit, removal limit) in J."""
+def _zero_thrust(imp, damp, p):
+    """``AnchorCalibration.zero_thrust``: (push, pull) model energy without thrust (J)."""
+    return (
+        p[P_PUSH_C] * imp + p[P_PUSH_D] * damp + p[P_PUSH_E],
+        p[P_PULL_C] * imp + p[P_PULL_D] * damp + p[P_PULL_E],
+    )
+
+
+@njit(cache=True)
+def _energy_estimate(y, v, a, h, p):
+    """``StairsPlanner._energy_estimate``: (zero-thrust push and pull energies, push limit,
+    pull limit) in J."""
     grav = p[P_TP_GRAVITY]
     rl = p[P_TP_REST_LENGTH]
     m = p[P_TP_MASS]
@@ -375,25 +437,23 @@ def _energy_estimate(y, v, a, h, efficiency, p):
     lb = rl - comp
     v_td = py_hypot(v, math.sqrt(2.0 * grav * drop))
     imp, damp = _stance_losses(v_td, a, p)
-    return (
-        imp + damp,
-        0.9 * _energy_limit(lb, efficiency, p),
-        1.1 * _removal_limit(lb, p),
-    )
+    lp, lq = _zero_thrust(imp, damp, p)
+    return lp, lq, 0.9 * _energy_limit(lb, p), 1.1 * _removal_limit(lb, p)
 
 
 @njit(cache=True)
-def _stance_need(y, v, a, h, e, bottom_length, efficiency, p):
-    """(stance energy with the expected losses, the thrust's limit for its sign) in J of
-    a landing at angle ``a`` on ground ``h`` with template energy ``e`` (the terms of
-    ``_stair_options_reference``)."""
+def _stance_need(y, v, a, h, e, bottom_length, p):
+    """``StairsPlanner._stance_need`` of a landing at angle ``a`` on ground ``h`` with
+    template energy ``e`` (the terms of ``_stair_options_reference``)."""
     drop = _pmax(0.0, y - h - p[P_LEG_L0] * math.sin(a))
     v_td = py_hypot(v, math.sqrt(2.0 * p[P_LEG_GRAVITY] * drop))
     imp, damp = _stance_losses(v_td, a, p)
-    need = e + imp + damp
-    if need >= 0.0:
-        return need, _energy_limit(bottom_length, efficiency, p)
-    return need, _removal_limit(bottom_length, p)
+    lp, lq = _zero_thrust(imp, damp, p)
+    if e >= lp:
+        return e - lp, _energy_limit(bottom_length, p)
+    if e <= lq:
+        return e - lq, _removal_limit(bottom_length, p)
+    return 0.0, _energy_limit(bottom_length, p)
 
 
 # ------------------------------------------------------------------ the search
@@ -421,7 +481,6 @@ def stair_search(
     vt: float,
     fit_height: float,
     fit_speed: float,
-    efficiency: float,
     p: np.ndarray,
     opts_up: np.ndarray,
     opts_down: np.ndarray,
@@ -436,7 +495,7 @@ def stair_search(
     ``StairsPlanner._stair_options_reference(x, y, v, base, fine, energy_share, bound,
     keep)`` compiled. ``bounded``: pruning on, from ``bound`` (else ``bound`` is unused);
     ``vt``: ``_stair_speed(x)`` (m/s); ``fit_height``/``fit_speed``: the residual fit;
-    ``efficiency``: the thrust's fitted efficiency; ``p``: :func:`search_params`;
+    ``p``: :func:`search_params`;
     ``opts_up``/``opts_down``: STAIR_APEX_UP/DOWN (m); the rest: :class:`SearchTerrain`.
 
     Returns (status, candidate table (n, N_COLUMNS) in yield order, final bound);
@@ -523,7 +582,7 @@ def stair_search(
                 continue
             if not _foothold_ok(xf, a, lvl, x, z0, v, p, edges, sides):
                 continue
-            loss, lim_add, lim_rem = _energy_estimate(y, v, a, h, efficiency, p)
+            lp, lq, lim_add, lim_rem = _energy_estimate(y, v, a, h, p)
             have_bottom = False  # flight + compression of this foothold, once for all options
             # (a placeholder of the right type for numba: y0 <= 0 returns at once)
             bottom = apex_map_bottom(-1.0, 0.0, a, h, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -531,9 +590,12 @@ def stair_search(
                 yt = ta + rise + dy
                 if estimate:
                     need = p[P_TP_MASS] * grav * (h + yt - y)
-                    need += loss
-                    if not (need <= lim_add if need >= 0.0 else -need <= lim_rem):
-                        continue
+                    if need >= lp:
+                        if not need - lp <= lim_add:
+                            continue
+                    elif need <= lq:
+                        if not lq - need <= lim_rem:
+                            continue
                 # ---- _stair_options_reference from here
                 if bounded and edge_term + 0.3 * _pmax(0.0, yt - ta) >= bound:
                     continue
@@ -566,7 +628,7 @@ def stair_search(
                 )
                 if not found:
                     continue
-                need, lim = _stance_need(y, v, a, h, e, r[12], efficiency, p)
+                need, lim = _stance_need(y, v, a, h, e, r[12], p)
                 if abs(need) > energy_share * lim:
                     continue
                 speed = r[2]

@@ -1,9 +1,12 @@
 """The stance energy model the foothold planner uses (a mixin of
 :class:`controllers.stairs_planner.StairsPlanner`): the stance energy that brings the
 template's next apex to a target (the compiled secant of
-:mod:`controllers.stairs_kernels`), the expected losses (foot impact, dampers) and the
-thrust's push and pull limits at a given compression. Reads the controller's ``leg``,
-``template`` and ``_efficiency``. Units: J, m, m/s, rad.
+:mod:`controllers.stairs_kernels`), the loss estimates at touchdown and, from the leg's
+calibrated stance model (:mod:`controllers.anchor_calibration`), the template energy of
+a stance without thrust and the most a push adds or a pull removes at a given
+compression. Reads the controller's ``leg``, ``template`` and ``calibration``. The
+compiled search (:mod:`controllers.stairs_search`) repeats this arithmetic bit for bit.
+Units: J, m, m/s, rad.
 """
 
 from __future__ import annotations
@@ -18,20 +21,35 @@ from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
 class StanceEnergy:
     """Stance energy, losses and thrust limits of the planner (module doc)."""
 
-    def _stance_energy_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) the thrust can add with the leg at ``bottom_length``
-        (m) at maximum compression: the force limit times the upper spring's share of the
-        compression (the thrust acts on it from the bottom to liftoff)."""
+    def _c1_bottom(self, bottom_length: float) -> float:
+        """Upper spring's compression (m) with the template at ``bottom_length`` (m): its
+        share of the series leg's compression, as the calibration corrects it."""
         lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return lp.thrust_force_limit * c1_b * self._efficiency
+        share = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
+        return self.calibration.upper_compression(share)
+
+    def _stance_energy_limit(self, bottom_length: float) -> float:
+        """Most stance energy (J) a push adds over a stance without thrust, the leg at
+        ``bottom_length`` (m) at maximum compression (the thrust acts on the upper spring
+        from the bottom to liftoff)."""
+        return self.calibration.push_capacity(self._c1_bottom(bottom_length))
 
     def _stance_removal_limit(self, bottom_length: float) -> float:
-        """Largest stance energy (J) a pull of the thrust can remove (see _thrust_for):
-        k1 c1_b^2 / 4, c1_b the upper spring's share of the compression."""
-        lp = self.leg
-        c1_b = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return 0.25 * lp.k1 * c1_b * c1_b
+        """Most stance energy (J, positive) a pull removes (see ``_thrust_for``)."""
+        return self.calibration.pull_capacity(self._c1_bottom(bottom_length))
+
+    def _stance_need(self, e: float, bottom_length: float, v_td: float, alpha: float):
+        """(energy the thrust must add, negative: remove; the thrust's limit for it) in J,
+        for the template energy ``e`` (J) of a stance reaching ``bottom_length`` (m) from
+        touchdown speed ``v_td`` (m/s) at ``alpha`` (rad). An energy between the push and
+        pull models' zero-thrust energies needs no thrust."""
+        imp, damp = self._stance_losses(v_td, alpha)
+        lp, lq = self.calibration.zero_thrust(imp, damp)
+        if e >= lp:
+            return e - lp, self._stance_energy_limit(bottom_length)
+        if e <= lq:
+            return e - lq, self._stance_removal_limit(bottom_length)
+        return 0.0, self._stance_energy_limit(bottom_length)
 
     def _energy_for_apex(self, y, v, alpha, h, target):
         """Stance energy (J) that brings the next apex to ``target`` (m above the landing
@@ -78,7 +96,7 @@ class StanceEnergy:
 
     def _energy_estimate(self, y, v, a, h):
         """The parts of :meth:`_energy_estimate_ok` that do not depend on the apex target:
-        (expected losses, energy limit, removal limit) in J."""
+        (zero-thrust energy of a push, of a pull, push limit, pull limit) in J."""
         tp = self.template
         drop = max(0.0, y - h - tp.rest_length * math.sin(a))
         u = math.sqrt(2.0 * tp.gravity * drop) * math.sin(a)
@@ -87,8 +105,10 @@ class StanceEnergy:
         lb = tp.rest_length - comp
         v_td = math.hypot(v, math.sqrt(2.0 * tp.gravity * drop))
         imp, damp = self._stance_losses(v_td, a)
+        lp, lq = self.calibration.zero_thrust(imp, damp)
         return (
-            imp + damp,
+            lp,
+            lq,
             0.9 * self._stance_energy_limit(lb),
             1.1 * self._stance_removal_limit(lb),
         )
@@ -96,13 +116,13 @@ class StanceEnergy:
     def _energy_estimate_ok(self, y, v, a, h, yt, parts=None) -> bool:
         """Cheap check that the thrust can power a landing at angle ``a`` on ground ``h``
         (m, relative) to the apex target ``yt``: the energy change at unchanged speed
-        against the thrust limit times the upper spring's share of the compression a
-        vertical landing would reach. ``parts``: :meth:`_energy_estimate` of (y, v, a, h)
-        when known."""
+        against the thrust's limits at the compression a vertical landing would reach.
+        ``parts``: :meth:`_energy_estimate` of (y, v, a, h) when known."""
         tp = self.template
-        loss, lim_add, lim_rem = parts if parts is not None else self._energy_estimate(y, v, a, h)
+        lp, lq, lim_add, lim_rem = parts if parts is not None else self._energy_estimate(y, v, a, h)
         need = tp.mass * tp.gravity * (h + yt - y)
-        need += loss
-        if need >= 0.0:
-            return need <= lim_add
-        return -need <= lim_rem
+        if need >= lp:
+            return need - lp <= lim_add
+        if need <= lq:
+            return lq - need <= lim_rem
+        return True

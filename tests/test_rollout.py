@@ -37,15 +37,27 @@ def test_default_course_touchdown_angle_tracked_within_1_degree(default_run):
     assert default_run.summary["touchdown_angle_error_max_deg"] < 1.0
 
 
-def test_default_course_template_predicts_the_next_apex_within_3cm_and_005ms(default_run):
+def test_default_course_template_predicts_the_next_apex_within_1cm_and_005ms(default_run):
     """The fitted template's next apex against MuJoCo's, every hop of 10 steps up and 10
-    down: the thrust's efficiency and the residual fit learn separate parts of the error
-    (learning both from the same error made the p95 4-6 cm)."""
+    down (the issue's target: 1 cm and 0.05 m/s after fitting). The stance energy comes
+    from the calibrated model (fitted on flat ground only); the residual fit learns what
+    is left."""
     ta = default_run.summary["template_anchor"]
+    assert ta["calibrated"]
     assert ta["fitted_height"]["n"] >= 30
-    assert ta["fitted_height"]["median_abs"] < 0.01
-    assert ta["fitted_height"]["p95_abs"] < 0.03
+    assert ta["unpredicted_hops"] == 0
+    assert ta["fitted_height"]["median_abs"] < 0.003
+    assert ta["fitted_height"]["p95_abs"] < 0.01
     assert ta["fitted_speed"]["p95_abs"] < 0.05
+
+
+def test_default_course_stance_energy_matches_the_calibrated_model(default_run):
+    """Second method: the energy each stance delivered, from MuJoCo's apexes before and
+    after it, against the model the calibration fitted on flat ground (stairs unseen)."""
+    e = default_run.summary["template_anchor"]["stance_energy_error"]
+    assert e["n"] >= 30
+    assert abs(e["mean"]) < 3.0
+    assert e["p95_abs"] < 6.0
 
 
 @pytest.mark.parametrize("seed", [0, 2, 12])  # 12: a short flight (the knee fold shrinks)
@@ -53,7 +65,7 @@ def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     """Built-in stairs_human: 8 steps of 17 cm / 28 cm up, a landing, 8 down, one tread per
     hop. The climb runs near the thrust's energy limit per stance and the stairs are run
     slowly (about 0.4 m/s): all of noise seeds 0-19 complete when this was written
-    (scripts/hop_seeds.py)."""
+    (scripts/hop_seeds.py), with the template's next apex within 1 cm (p95)."""
     run = hop("stairs_human", speed=1.0, seed=seed)
     s = run.summary
     assert s["status"] == "completed", s["message"]
@@ -62,6 +74,13 @@ def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     assert s["touchdown_angle_error_max_deg"] < 1.0
     kinds = {e.kind for e in run.result.events}
     assert "hit_riser" not in kinds and "fell" not in kinds
+    ta = s["template_anchor"]
+    assert ta["fitted_height"]["p95_abs"] < 0.01
+    assert ta["fitted_speed"]["p95_abs"] < 0.05
+    # Every flight is the one predicted at liftoff: the thrust ramps out in the air, so
+    # the spring a pull held compressed does not throw the foot back onto the tread.
+    hops = [h for h in run.controller.hops if math.isfinite(h.measured_apex)]
+    assert max(abs(h.ballistic_apex - h.measured_apex) for h in hops) < 0.003
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0, 3.0])
@@ -81,6 +100,10 @@ def test_rough_ground_known_and_blind(blind):
     s = run.summary
     assert s["status"] == "completed", s["message"]
     assert s["touchdown_angle_error_max_deg"] < 1.0
+    if not blind:  # blind, the template is told the ground is flat: no 1 cm target there
+        ta = s["template_anchor"]
+        assert ta["fitted_height"]["p95_abs"] < 0.01
+        assert ta["fitted_speed"]["p95_abs"] < 0.05
 
 
 def test_same_seed_gives_identical_logs_and_another_seed_does_not(tmp_path):

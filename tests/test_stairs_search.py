@@ -1,7 +1,8 @@
 """The compiled stairs search (:mod:`controllers.stairs_search`) gives bit for bit what the
 planner's Python reference generators give, on planner calls recorded from a real
-stairs rollout, in every mode (bound pruning with keep=15, the nested keep=1 bound,
-energy shares 1.1 and inf), and hands the calls it cannot answer to the reference."""
+stairs rollout and near them, in every mode (bound pruning with keep=15, the nested
+keep=1 bound, energy shares 1.1 and inf), for random calibrations, and hands the calls it
+cannot answer to the reference."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 from controllers import stairs_search as ss
+from controllers.stairs_params import ENERGY_SHARE as SHARE
 from controllers.stairs_planner import StairsPlanner, _result_row
 from leg_sim.commands.hop import hop
 from leg_sim.terrain import Course
@@ -38,7 +40,7 @@ def _kernel(ctrl, x, y, v, base, fine, energy_share, bound, keep):
     return ss.stair_search(
         x, y, v, base, fine, energy_share, bound is not None,
         math.inf if bound is None else bound[0], keep, ctrl._stair_speed(x),
-        float(ctrl.fit.height), float(ctrl.fit.speed), ctrl._efficiency,
+        float(ctrl._fit_h), float(ctrl.fit.speed),
         params, up, down, t.table, t.run_end, t.step_index, t.steps, t.edges, t.sides,
     )  # fmt: skip
 
@@ -46,13 +48,13 @@ def _kernel(ctrl, x, y, v, base, fine, energy_share, bound, keep):
 @pytest.fixture(scope="module")
 def recorded():
     """(controller, calls): every search of a stairs_human rollout, with the residual fit
-    and thrust efficiency it was made with."""
+    and the height offset it was made with."""
     calls = []
     orig = StairsPlanner._stair_table
 
-    def spy(self, x, y, v, base, fine, energy_share=0.8, bound=None, keep=1):
+    def spy(self, x, y, v, base, fine, energy_share=SHARE, bound=None, keep=1):
         b = None if bound is None else bound[0]
-        state = (copy.deepcopy(self.fit), self._efficiency, self._ground)
+        state = (copy.deepcopy(self.fit), self._fit_h, self._ground)
         calls.append(((x, y, v, base, fine, energy_share, b, keep), state))
         return orig(self, x, y, v, base, fine, energy_share, bound, keep)
 
@@ -64,7 +66,7 @@ def recorded():
 
 
 def _restore(ctrl, state):
-    ctrl.fit, ctrl._efficiency, ctrl._ground = copy.deepcopy(state[0]), state[1], state[2]
+    ctrl.fit, ctrl._fit_h, ctrl._ground = copy.deepcopy(state[0]), state[1], state[2]
 
 
 def _assert_same(ctrl, args):
@@ -93,12 +95,12 @@ def _pick(calls, share, keep, bounded, n):
     ][:n]
 
 
-def test_recorded_calls_cover_every_mode(recorded):
+def test_recorded_calls_cover_the_planners_modes(recorded):
+    # A healthy run seldom needs the last resorts (energy shares 1.1 and inf): the
+    # fallback-mode test below searches the recorded states with them.
     _, calls = recorded
-    assert _pick(calls, 0.8, 15, True, 1)  # the first pass: keep the 15 best
-    assert _pick(calls, 0.8, 1, True, 1)  # the next hop's, bounded by the room left
-    assert _pick(calls, 1.1, 1, False, 1)
-    assert _pick(calls, math.inf, 1, False, 1)
+    assert len(_pick(calls, SHARE, 15, True, 20)) == 20  # first passes: keep the 15 best
+    assert _pick(calls, SHARE, 1, True, 1)  # the next hop's, bounded by the room left
 
 
 def test_kernel_equals_reference_on_recorded_calls(recorded):
@@ -115,11 +117,11 @@ def test_kernel_equals_reference_near_recorded_calls(recorded):
     ctrl, calls = recorded
     rng = np.random.default_rng(11)
     modes = [
-        (0.8, math.inf, 15),
-        (0.8, None, 1),
+        (SHARE, math.inf, 15),
+        (SHARE, None, 1),
         (1.1, None, 1),
         (math.inf, None, 1),
-        (0.8, 0.3, 4),
+        (SHARE, 0.3, 4),
     ]
     for k in range(150):
         (x, y, v, base, *_), state = calls[int(rng.integers(len(calls)))]
@@ -135,12 +137,12 @@ def test_kernel_equals_reference_in_the_fallback_modes(recorded):
     # The same apex states as the first passes, searched with the last-resort energy
     # shares (1.1; inf, which also skips the cheap estimate) and with a tight bound.
     ctrl, calls = recorded
-    for args, state in _pick(calls, 0.8, 15, True, 4):
+    for args, state in _pick(calls, SHARE, 15, True, 4):
         _restore(ctrl, state)
         x, y, v, base, fine = args[:5]
         assert _assert_same(ctrl, (x, y, v, base, fine, 1.1, None, 1)) > 0
         assert _assert_same(ctrl, (x, y, v, base, fine, math.inf, None, 1)) > 0
-        _assert_same(ctrl, (x, y, v, base, False, 0.8, 0.2, 3))
+        _assert_same(ctrl, (x, y, v, base, False, SHARE, 0.2, 3))
 
 
 def _assert_same_record(a, b):
@@ -156,7 +158,7 @@ def _assert_same_record(a, b):
 def test_two_hop_plan_equals_the_reference_search(recorded, monkeypatch):
     ctrl, calls = recorded
     o = types.SimpleNamespace(time=1.5)
-    for args, state in _pick(calls, 0.8, 15, True, 6):
+    for args, state in _pick(calls, SHARE, 15, True, 6):
         _restore(ctrl, state)
         x, y, v = args[:3]
         fast = ctrl._plan_stairs(x, y, v, o)
@@ -168,15 +170,15 @@ def test_two_hop_plan_equals_the_reference_search(recorded, monkeypatch):
 
 def test_a_height_only_the_map_knows_goes_to_the_reference(recorded):
     ctrl, calls = recorded
-    (x, y, v, base, *_), state = _pick(calls, 0.8, 15, True, 1)[0]
+    (x, y, v, base, *_), state = _pick(calls, SHARE, 15, True, 1)[0]
     _restore(ctrl, state)
     # A search from an apex whose samples all sit on table samples (within _CELL_EDGE):
     # the reference asks the map there, so the kernel must not answer.
     xa = (round((x + 5.02) * 200.0) / 200.0) - 5.02
-    status = _kernel(ctrl, xa, y, v, base, True, 0.8, [math.inf], 15)[0]
+    status = _kernel(ctrl, xa, y, v, base, True, SHARE, [math.inf], 15)[0]
     assert status == ss.NEEDS_MAP
-    ref = _reference(ctrl, xa, y, v, base, True, 0.8, [math.inf], 15)
-    assert np.array_equal(_bits(ctrl._stair_table(xa, y, v, base, True, 0.8, [math.inf], 15)),
+    ref = _reference(ctrl, xa, y, v, base, True, SHARE, [math.inf], 15)
+    assert np.array_equal(_bits(ctrl._stair_table(xa, y, v, base, True, SHARE, [math.inf], 15)),
                           _bits(ref))  # fmt: skip
 
 
@@ -186,9 +188,9 @@ def test_rough_ground_beside_stairs_goes_to_the_reference():
     )
     ctrl = hop(course, speed=1.0, max_time=0.05).controller
     x, y, v, base = 4.0, 1.5, 1.0, 0.45
-    assert _kernel(ctrl, x, y, v, base, True, 0.8, [math.inf], 15)[0] == ss.NEEDS_MAP
-    ref = _reference(ctrl, x, y, v, base, True, 0.8, [math.inf], 15)
-    got = ctrl._stair_table(x, y, v, base, True, 0.8, [math.inf], 15)
+    assert _kernel(ctrl, x, y, v, base, True, SHARE, [math.inf], 15)[0] == ss.NEEDS_MAP
+    ref = _reference(ctrl, x, y, v, base, True, SHARE, [math.inf], 15)
+    got = ctrl._stair_table(x, y, v, base, True, SHARE, [math.inf], 15)
     assert np.array_equal(_bits(got), _bits(ref))
 
 
@@ -277,21 +279,33 @@ def test_foothold_check_equals_the_planners(recorded):
 
 
 def test_energy_terms_equal_the_planners(recorded):
+    # The stance energy terms for random states and random calibrations (pushes and pulls
+    # whose model maximum comes before the thrust limit, or after it).
     ctrl, _ = recorded
-    params, _ = _terrain_args(ctrl)
+    cal0 = ctrl.calibration
     rng = np.random.default_rng(8)
-    for _ in range(20_000):
-        y, v = rng.uniform(0.9, 1.8), rng.uniform(0.0, 2.5)
-        a, h = rng.uniform(1.13, 1.57), rng.uniform(-0.4, 0.4)
-        e, bl = rng.normal(0.0, 150.0), rng.uniform(0.7, 1.05)
-        eff = ctrl._efficiency = rng.uniform(0.5, 1.2)
-        want = ctrl._energy_estimate(y, v, a, h)
-        assert np.array_equal(_bits(ss._energy_estimate(y, v, a, h, eff, params)), _bits(want))
-        # The stance energy and limit of a candidate, as _stair_options_reference has them.
-        drop = max(0.0, y - h - ctrl.leg.l0 * math.sin(a))
-        v_td = math.hypot(v, math.sqrt(2.0 * ctrl.leg.gravity * drop))
-        imp, damp = ctrl._stance_losses(v_td, a)
-        need = e + imp + damp
-        lim = ctrl._stance_energy_limit(bl) if need >= 0.0 else ctrl._stance_removal_limit(bl)
-        got = ss._stance_need(y, v, a, h, e, bl, eff, params)
-        assert np.array_equal(_bits(got), _bits((need, lim)))
+    try:
+        for trial in range(40):
+            if trial:
+                ctrl.calibration = dataclasses.replace(
+                    cal0,
+                    push=tuple(c * rng.uniform(0.5, 1.5) for c in cal0.push),
+                    pull=tuple(c * rng.uniform(0.5, 1.5) for c in cal0.pull),
+                    compression=(rng.uniform(-0.01, 0.01), rng.uniform(0.8, 1.1)),
+                )
+            params, _ = _terrain_args(ctrl)
+            for _ in range(500):
+                y, v = rng.uniform(0.9, 1.8), rng.uniform(0.0, 2.5)
+                a, h = rng.uniform(1.13, 1.57), rng.uniform(-0.4, 0.4)
+                e, bl = rng.normal(0.0, 150.0), rng.uniform(0.7, 1.05)
+                want = ctrl._energy_estimate(y, v, a, h)
+                assert np.array_equal(_bits(ss._energy_estimate(y, v, a, h, params)), _bits(want))
+                # The stance energy and limit of a candidate, as _stair_options_reference
+                # has them.
+                drop = max(0.0, y - h - ctrl.leg.l0 * math.sin(a))
+                v_td = math.hypot(v, math.sqrt(2.0 * ctrl.leg.gravity * drop))
+                want = ctrl._stance_need(e, bl, v_td, a)
+                got = ss._stance_need(y, v, a, h, e, bl, params)
+                assert np.array_equal(_bits(got), _bits(want))
+    finally:
+        ctrl.calibration = cal0

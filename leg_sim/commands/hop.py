@@ -89,7 +89,11 @@ def hop(
     leg = leg_params(physics)
     if gains is None:
         gains = PhaseGains(target_apex=apex, target_speed=speed)
-    ctl = PhaseController(leg, gains, edges=_edges(crs) if not blind else None)
+    from leg_sim.commands.calibrate import calibration_for
+
+    ctl = PhaseController(
+        leg, gains, edges=_edges(crs) if not blind else None, calibration=calibration_for(leg)
+    )
     cfg_kw = dict(max_time=max_time, seed=seed, **_noise_defaults())
     cfg_kw.update(config_overrides or {})
     cfg = RolloutConfig(**cfg_kw)
@@ -242,6 +246,12 @@ def summarize(res, ctl, course, *, target_apex: float, target_speed: float) -> d
                 [h.measured_speed - h.fitted_speed for h in delivered]
             ),
             "saturated_hops": sum(1 for h in ctl.hops if h.saturated),
+            # Hops MuJoCo finished whose plan the template could not predict (its step
+            # ends without a next apex: the fallbacks that hop in place or move the foot).
+            "unpredicted_hops": sum(1 for h in hops[1:] if not math.isfinite(h.fitted_apex)),
+            # The delivered-energy model against the energy change MuJoCo's apexes show.
+            "stance_energy_error": _stats([h.delivered_energy - h.model_energy for h in hops]),
+            "calibrated": ctl.calibration.stances > 0,
         },
         "infeasible_plans": sum(1 for h in ctl.hops if not h.feasible),
         "log": str(res.log_path) if res.log_path is not None else None,
