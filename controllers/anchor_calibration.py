@@ -15,9 +15,10 @@ pulling, as::
 ``E_imp = m3 v_td^2 / 2`` and ``E_damp`` the dampers' estimate at the touchdown speed
 and angle (:func:`controllers.anchor_template.impact_loss`, ``damping_loss``). With no
 data the model is the lossless actuator with those losses, ``(1, 0, -1, -1, 0)``
-(:meth:`AnchorCalibration.prior`); the identified coefficients differ from it because
-the thrust also rings the knee mass between the springs, the foot leaves the ground
-moving, and the pull's work formula assumes a quasi-static liftoff.
+(:meth:`AnchorCalibration.prior`). The identified coefficients of this leg are about
+0.93 for the work and -0.27 (push) / -0.66 (pull) for ``F^2 / k1``: less of the work
+reaches the template the larger the force, presumably what the knee mass ringing between
+the springs and the foot leaving the ground moving keep (not measured apart).
 
 The anchor's next apex also sits above the template's for the energy delivered, by an
 amount growing with the speed: ``r0 + r1 v1^2`` (m), ``v1`` the template's next-apex
