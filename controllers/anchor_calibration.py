@@ -274,6 +274,12 @@ class AnchorCalibration:
         return r0 + r1 * speed * speed
 
 
+def upper_spring_share(leg, bottom_length: float) -> float:
+    """The upper spring's share (m) of the series leg's compression at ``bottom_length``
+    (m): ``(k / k1) max(0, l0 - l_b)``, ``k`` the series stiffness."""
+    return (leg.series_stiffness / leg.k1) * max(0.0, leg.l0 - bottom_length)
+
+
 def leg_fingerprint(leg) -> dict:
     """The parameters of a ``LegParams`` a calibration is valid for, by name (floats, and
     lists of floats for ranges), as they read back from JSON."""

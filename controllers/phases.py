@@ -514,8 +514,7 @@ class PhaseController(StairsPlanner):
         step = template_step(tp, y, v, a, h, rec.energy_input)
         if not math.isfinite(step.bottom_length):
             return
-        drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
-        v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
+        v_td = self._touchdown_speed(y, v, a, h)
         need, lim = self._stance_need(rec.energy_input, step.bottom_length, v_td, a)
         if abs(need) <= lim:
             return
@@ -526,6 +525,7 @@ class PhaseController(StairsPlanner):
         rec.energy_input = e
         rec.predicted_apex = float(step.apex_height)
         rec.predicted_speed = float(step.speed)
+        rec.fitted_apex = self._fitted_apex(rec.predicted_apex, rec.predicted_speed)
         rec.fitted_speed = rec.predicted_speed + self.fit.speed
         rec.message += "; thrust-limited"
 
@@ -534,12 +534,9 @@ class PhaseController(StairsPlanner):
             self._stride = min(2.0, max(0.2, x - self.hops[-1].apex_x))
         # The calibrated apex offset grows with the next apex's speed: plans aim with it at
         # this hop's target speed; the record predicts with the speed the plan gives.
-        cal = self.calibration
-        self._fit_h = self.fit.height + cal.apex_height_offset(self._stair_speed(x))
+        self._fit_h = self.fit.height + self.calibration.apex_height_offset(self._stair_speed(x))
         rec = self._plan(x, y, vx, o)
         self._limit_to_thrust(rec)
-        rec.fitted_apex = rec.predicted_apex + self.fit.height
-        rec.fitted_apex += cal.apex_height_offset(max(0.0, rec.predicted_speed))
         if apex_time is not None:
             rec.apex_time = apex_time
         rec.phases.append(self.phase)  # the phase the plan was made in

@@ -96,6 +96,12 @@ class StairsPlanner(ReferenceStairsSearch):
     """Foothold planning mixed into :class:`controllers.phases.PhaseController` (module doc)."""
 
     # ----------------------------------------------------------------- planning
+    def _fitted_apex(self, apex: float, speed: float) -> float:
+        """The fitted template's next apex (m) for the template's ``apex`` (m) and
+        ``speed`` (m/s): plus the calibrated apex offset at that speed and the residual
+        fit. (Plans aim with ``_fit_h``, the offset at the hop's target speed.)"""
+        return apex + self.fit.height + self.calibration.apex_height_offset(max(0.0, speed))
+
     def _plan(self, x: float, y: float, v: float, o) -> HopRecord:
         g = self.gains
         base = self._ground
@@ -184,7 +190,7 @@ class StairsPlanner(ReferenceStairsSearch):
             energy_input=energy,
             predicted_apex=pred_y,
             predicted_speed=pred_v,
-            fitted_apex=pred_y + self._fit_h,
+            fitted_apex=self._fitted_apex(pred_y, pred_v),
             fitted_speed=pred_v + self.fit.speed,
             feasible=feasible,
             message=message,
@@ -447,7 +453,7 @@ class StairsPlanner(ReferenceStairsSearch):
             energy_input=float(e),
             predicted_apex=float(r.apex_height),
             predicted_speed=float(r.speed),
-            fitted_apex=float(r.apex_height) + self._fit_h,
+            fitted_apex=self._fitted_apex(float(r.apex_height), float(r.speed)),
             fitted_speed=float(r.speed) + self.fit.speed,
             feasible=True,
             message="ok (stairs: foothold first)",

@@ -139,8 +139,7 @@ class ReferenceStairsSearch(StanceEnergy, TerrainMap):
             if sol is None:
                 continue
             e, r = sol
-            drop = max(0.0, y - h - self.leg.l0 * math.sin(a))
-            v_td = math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
+            v_td = self._touchdown_speed(y, v, a, h)
             need, lim = self._stance_need(e, r.bottom_length, v_td, a)
             if abs(need) > energy_share * lim:
                 continue

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from controllers.anchor_calibration import upper_spring_share
 from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass
 from controllers.stairs_kernels import _energy_secant
 from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
@@ -24,9 +25,7 @@ class StanceEnergy:
     def _c1_bottom(self, bottom_length: float) -> float:
         """Upper spring's compression (m) with the template at ``bottom_length`` (m): its
         share of the series leg's compression, as the calibration corrects it."""
-        lp = self.leg
-        share = (lp.series_stiffness / lp.k1) * max(0.0, lp.l0 - bottom_length)
-        return self.calibration.upper_compression(share)
+        return self.calibration.upper_compression(upper_spring_share(self.leg, bottom_length))
 
     def _stance_energy_limit(self, bottom_length: float) -> float:
         """Most stance energy (J) a push adds over a stance without thrust, the leg at
@@ -37,6 +36,12 @@ class StanceEnergy:
     def _stance_removal_limit(self, bottom_length: float) -> float:
         """Most stance energy (J, positive) a pull removes (see ``_thrust_for``)."""
         return self.calibration.pull_capacity(self._c1_bottom(bottom_length))
+
+    def _touchdown_speed(self, y: float, v: float, alpha: float, h: float) -> float:
+        """Touchdown speed (m/s) from the apex (``y`` m above the ground, ``v`` m/s) landing
+        at ``alpha`` (rad) on ground ``h`` (m, relative): the straight leg's free fall."""
+        drop = max(0.0, y - h - self.leg.l0 * math.sin(alpha))
+        return math.hypot(v, math.sqrt(2.0 * self.leg.gravity * drop))
 
     def _stance_need(self, e: float, bottom_length: float, v_td: float, alpha: float):
         """(energy the thrust must add, negative: remove; the thrust's limit for it) in J,

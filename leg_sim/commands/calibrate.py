@@ -85,7 +85,7 @@ def calibration_run(calibration, *, hops: int, seed: int) -> list:
 
 def stance_samples(hops, leg, template) -> list:
     """:class:`StanceSample` of every hop record with a finished stance."""
-    from controllers.anchor_calibration import StanceSample
+    from controllers.anchor_calibration import StanceSample, upper_spring_share
     from controllers.anchor_template import template_step
 
     out = []
@@ -102,7 +102,7 @@ def stance_samples(hops, leg, template) -> list:
         )
         if not math.isfinite(step.apex_height):
             continue
-        share = (leg.series_stiffness / leg.k1) * max(0.0, leg.l0 - step.bottom_length)
+        share = upper_spring_share(leg, step.bottom_length)
         out.append(
             StanceSample(
                 work=h.thrust_work,
