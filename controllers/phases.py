@@ -47,6 +47,7 @@ from controllers.anchor_template import (
     slip_params_for,
     template_step,
 )
+from controllers.flight_estimate import FlightEstimate
 from controllers.leg_kinematics import LegKinematics
 from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planner's constants)
     APPROACH_RESERVE,
@@ -82,6 +83,9 @@ THRUST_RELEASE = 0.08
 REPLAN_HEIGHT = 0.005
 REPLAN_X = 0.02
 REPLAN_SPEED = 0.02
+#: CoM samples (every second control call from liftoff to the apex) below which the apex
+#: state is the apex's own sample rather than the flight's fit (:mod:`flight_estimate`).
+MIN_FLIGHT_SAMPLES = 8
 
 
 @dataclass(frozen=True)
@@ -231,6 +235,9 @@ class PhaseController(StairsPlanner):
         self._thrust = 0.0
         self._released = True  #: the last stance's thrust has ramped out
         self._thrust_lo = 0.0
+        self._flight: FlightEstimate | None = None  #: this flight's CoM fit, from liftoff
+        self._sampling = False  #: adding CoM samples to it (liftoff to apex)
+        self._sample_skip = False
         self._bottom = False
         self._rate_prev = 0.0
         self._current: HopRecord | None = None
@@ -263,7 +270,7 @@ class PhaseController(StairsPlanner):
         # Fast paths: the long stretches where nothing can change (phase III away from the
         # apex, waiting for touchdown; stance after the thrust ramp, waiting for liftoff).
         ph = self.phase
-        if ph == "III" and self._released:
+        if ph == "III" and self._released and not self._sampling:
             if o.foot_force <= g.touch_force:
                 bvz = o.body_vel[1]
                 if not -0.4 < bvz < 0.4:
@@ -295,6 +302,13 @@ class PhaseController(StairsPlanner):
             self._fold = self._fold_for(float(o.body_pos[0]))
         if not self._planned and self.phase == "IIa" and o.foot_force <= 0.5 * g.touch_force:
             self._on_liftoff(o)  # ballistic from here: plan the next landing now
+        elif self._sampling:  # every second call, and every call that has the CoM anyway
+            if o.foot_force > 0.5 * g.touch_force:
+                # The foot touched the ground again: the flight starts anew from here.
+                self._flight = FlightEstimate(self.leg.gravity, float(o.time))
+            self._sample_skip = not self._sample_skip
+            if com is not None or not self._sample_skip:
+                self._flight.add(float(o.time), com if com is not None else self.kinematics.com(o))
         if self.phase != "I" and self._vz_prev > 0.0 >= vz:
             self._on_apex(o, com if com is not None else self.kinematics.com(o))
         self._vz_prev = vz
@@ -394,6 +408,7 @@ class PhaseController(StairsPlanner):
         ground = float(o.terrain(fx)) if o.terrain is not None else fz
         v = math.hypot(o.body_vel[0], o.body_vel[1])
         self._td_speed = v
+        self._sampling = False
         self._thrust = 0.0
         self._released = True
         self._bottom = False
@@ -420,14 +435,25 @@ class PhaseController(StairsPlanner):
         return self._current.energy_input if self._current is not None else 0.0
 
     def _on_apex(self, o, com) -> None:
-        """Apex: record MuJoCo's apex for the hop that landed last (template-anchor check)."""
-        z = com[1] + self._hip_offset
+        """Apex: record MuJoCo's apex for the hop that landed last (template-anchor check)
+        and plan the landing again if the flight is not the one planned at liftoff. The
+        apex state is the fit of the flight's CoM samples when there are enough of them
+        (the hip x: the fitted CoM x less the leg's CoM offset now), else this sample."""
+        self._sampling = False
+        fl = self._flight
+        if fl is not None and fl.n >= MIN_FLIGHT_SAMPLES:
+            _, cx, cz, cvx = fl.apex()
+            x = cx - (com[0] - float(o.body_pos[0]))
+        else:
+            x, cz, cvx = float(o.body_pos[0]), com[1], com[2]
+        z = cz + self._hip_offset
+        v = max(0.0, cvx)
         prev = self._pending
         if prev is not None:
             prev.measured_apex = z - self._ground
-            prev.measured_speed = max(0.0, com[2])
+            prev.measured_speed = v
             self._pending = None
-        x, y, v = float(o.body_pos[0]), z - self._ground, max(0.0, com[2])
+        y = z - self._ground
         if not self._planned:  # no liftoff plan (the start): plan from this apex
             self._plan_from(x, y, v, o)
             return
@@ -451,8 +477,13 @@ class PhaseController(StairsPlanner):
         """First ballistic tick after liftoff: the coming apex is known exactly (the CoM
         flies a parabola), so the fit is updated and the next landing planned now, a whole
         flight before touchdown, leaving the swing time to settle on the angle."""
-        cx, cz, cvx, cvz = self.kinematics.com(o)
+        com = self.kinematics.com(o)
+        cx, cz, cvx, cvz = com
         grav = self.leg.gravity
+        self._flight = FlightEstimate(grav, float(o.time))
+        self._flight.add(float(o.time), com)
+        self._sampling = True
+        self._sample_skip = False
         t_up = max(0.0, cvz) / grav
         z = cz + 0.5 * max(0.0, cvz) ** 2 / grav + self._hip_offset
         vx = max(0.0, cvx)

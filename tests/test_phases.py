@@ -60,6 +60,7 @@ def test_a_flight_that_left_its_liftoff_plan_is_planned_again_at_the_apex(lift, 
     run = hop(Course([Flat(length=8.0)], name="flat"), speed=1.0, max_time=1.2)
     c = run.controller
     c._planned, c._pending = True, None
+    c._flight = None  # no flight samples: the apex's own sample is the apex state
     rec = c._current
     rec.apex_height += lift
     n = len(c.hops)
@@ -75,3 +76,72 @@ def test_a_flight_that_left_its_liftoff_plan_is_planned_again_at_the_apex(lift, 
         assert c._alpha == c._current.alpha
     else:
         assert c.hops[-1] is rec
+
+
+def test_flight_estimate_recovers_a_ballistic_flight():
+    """Exact samples of a parabola give its liftoff state and apex to round-off; with white
+    noise the fitted apex is ~sqrt(n) times closer than one sample (seeded)."""
+    import numpy as np
+
+    from controllers.flight_estimate import FlightEstimate
+
+    g, t0 = 9.81, 2.0
+    x0, z0, vx, vz = 1.0, 0.9, 0.8, 2.2
+    ts = t0 + np.arange(0, 45) * 0.005  # every 5 ms up to just past the apex (0.224 s)
+
+    def flight(t):
+        tau = t - t0
+        return x0 + vx * tau, z0 + vz * tau - 0.5 * g * tau * tau, vx, vz - g * tau
+
+    est = FlightEstimate(g, t0)
+    for t in ts:
+        est.add(float(t), flight(t))
+    assert np.allclose(est.liftoff_state(), (x0, z0, vx, vz), atol=1e-12)
+    t_ap, x_ap, z_ap, v_ap = est.apex()
+    assert t_ap == pytest.approx(t0 + vz / g, abs=1e-12)
+    assert z_ap == pytest.approx(z0 + vz * vz / (2 * g), abs=1e-12)
+    assert x_ap == pytest.approx(x0 + vx * vz / g, abs=1e-12)
+
+    rng = np.random.default_rng(5)
+    sx, sv = 0.02, 0.1
+    fit_err, one_err = [], []
+    for _ in range(200):
+        est = FlightEstimate(g, t0)
+        for t in ts:
+            x, z, u, w = flight(t)
+            n = rng.standard_normal(4)
+            est.add(float(t), (x + sx * n[0], z + sx * n[1], u + sv * n[2], w + sv * n[3]))
+        fit_err.append(est.apex()[2] - (z0 + vz * vz / (2 * g)))
+        one_err.append(sx * rng.standard_normal())  # one sample's height error
+    assert np.std(fit_err) < 0.35 * np.std(one_err)
+
+
+def test_the_apex_state_is_the_flights_fit_not_one_noisy_sample():
+    """The controller's apex state (and the replan decision) comes from every CoM sample
+    since liftoff: a last sample 3 cm and 0.1 m/s off changes nothing."""
+    import types
+
+    import numpy as np
+
+    from controllers.flight_estimate import FlightEstimate
+    from leg_sim.terrain import Course, Flat
+
+    run = hop(Course([Flat(length=8.0)], name="flat"), speed=1.0, max_time=1.2)
+    c = run.controller
+    c._planned, c._pending = True, None
+    rec = c._current
+    g = c.leg.gravity
+    # The planned apex's flight, sampled from 0.2 s before it.
+    zc = rec.apex_height + c._ground - c._hip_offset  # CoM height at the planned apex
+    t_ap = rec.apex_time
+    est = FlightEstimate(g, t_ap - 0.2)
+    for k in range(21):
+        tau = t_ap - (t_ap - 0.2 + 0.01 * k)
+        est.add(
+            t_ap - tau, (rec.apex_x - rec.speed * tau, zc - 0.5 * g * tau * tau, rec.speed, g * tau)
+        )
+    c._flight = est
+    n = len(c.hops)
+    o = types.SimpleNamespace(time=t_ap, body_pos=np.array([rec.apex_x, zc + 0.03]))
+    c._on_apex(o, (rec.apex_x, zc + 0.03, rec.speed + 0.1, 0.0))
+    assert len(c.hops) == n and c.hops[-1] is rec and not rec.replanned
