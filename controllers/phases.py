@@ -83,8 +83,10 @@ THRUST_RELEASE = 0.08
 REPLAN_HEIGHT = 0.005
 REPLAN_X = 0.02
 REPLAN_SPEED = 0.02
-#: CoM samples (every second control call from liftoff to the apex) below which the apex
-#: state is the apex's own sample rather than the flight's fit (:mod:`flight_estimate`).
+#: The flight's CoM fit (:mod:`controllers.flight_estimate`) takes a sample every this many
+#: control calls from liftoff to the apex (and every call near the apex, where the CoM is
+#: computed anyway); with fewer than MIN_FLIGHT_SAMPLES the apex's own sample is used.
+SAMPLE_EVERY = 2
 MIN_FLIGHT_SAMPLES = 8
 
 
@@ -237,7 +239,7 @@ class PhaseController(StairsPlanner):
         self._thrust_lo = 0.0
         self._flight: FlightEstimate | None = None  #: this flight's CoM fit, from liftoff
         self._sampling = False  #: adding CoM samples to it (liftoff to apex)
-        self._sample_skip = False
+        self._sample_in = 0  #: control calls to the next sample
         self._bottom = False
         self._rate_prev = 0.0
         self._current: HopRecord | None = None
@@ -270,11 +272,13 @@ class PhaseController(StairsPlanner):
         # Fast paths: the long stretches where nothing can change (phase III away from the
         # apex, waiting for touchdown; stance after the thrust ramp, waiting for liftoff).
         ph = self.phase
-        if ph == "III" and self._released and not self._sampling:
+        if ph == "III" and self._released:
             if o.foot_force <= g.touch_force:
                 bvz = o.body_vel[1]
                 if not -0.4 < bvz < 0.4:
                     self._vz_prev = float(bvz)
+                    if self._sampling:
+                        self._sample_flight(o, None)
                     return self.cmd
         elif ph == "I" and self._ramped and o.foot_force > g.touch_force:
             return self.cmd
@@ -302,13 +306,8 @@ class PhaseController(StairsPlanner):
             self._fold = self._fold_for(float(o.body_pos[0]))
         if not self._planned and self.phase == "IIa" and o.foot_force <= 0.5 * g.touch_force:
             self._on_liftoff(o)  # ballistic from here: plan the next landing now
-        elif self._sampling:  # every second call, and every call that has the CoM anyway
-            if o.foot_force > 0.5 * g.touch_force:
-                # The foot touched the ground again: the flight starts anew from here.
-                self._flight = FlightEstimate(self.leg.gravity, float(o.time))
-            self._sample_skip = not self._sample_skip
-            if com is not None or not self._sample_skip:
-                self._flight.add(float(o.time), com if com is not None else self.kinematics.com(o))
+        elif self._sampling:
+            self._sample_flight(o, com)
         if self.phase != "I" and self._vz_prev > 0.0 >= vz:
             self._on_apex(o, com if com is not None else self.kinematics.com(o))
         self._vz_prev = vz
@@ -434,6 +433,19 @@ class PhaseController(StairsPlanner):
     def _template_energy(self) -> float:
         return self._current.energy_input if self._current is not None else 0.0
 
+    def _sample_flight(self, o, com) -> None:
+        """Add this call's CoM (``com``, or computed when its turn comes) to the flight's
+        fit; a foot touching the ground again starts the flight anew."""
+        if o.foot_force > 0.5 * self.gains.touch_force:
+            self._flight = FlightEstimate(self.leg.gravity, float(o.time))
+        self._sample_in -= 1
+        if com is None:
+            if self._sample_in > 0:
+                return
+            com = self.kinematics.com(o)
+        self._sample_in = SAMPLE_EVERY
+        self._flight.add(float(o.time), com)
+
     def _on_apex(self, o, com) -> None:
         """Apex: record MuJoCo's apex for the hop that landed last (template-anchor check)
         and plan the landing again if the flight is not the one planned at liftoff. The
@@ -483,7 +495,7 @@ class PhaseController(StairsPlanner):
         self._flight = FlightEstimate(grav, float(o.time))
         self._flight.add(float(o.time), com)
         self._sampling = True
-        self._sample_skip = False
+        self._sample_in = SAMPLE_EVERY
         t_up = max(0.0, cvz) / grav
         z = cz + 0.5 * max(0.0, cvz) ** 2 / grav + self._hip_offset
         vx = max(0.0, cvx)
