@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_left, bisect_right
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,6 +48,7 @@ from controllers.anchor_template import (
 )
 from controllers.flight_estimate import FlightEstimate
 from controllers.leg_kinematics import LegKinematics
+from controllers.phase_gains import PhaseGains
 from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planner's constants)
     APPROACH_RESERVE,
     APPROACH_SPAN,
@@ -64,7 +64,6 @@ from controllers.stairs_planner import (  # noqa: F401  (re-exported: the planne
     StairsPlanner,
 )
 from leg_sim.sim import JointCommand
-from leg_sim.validation import check_positive, check_real
 
 PHASES = ("I", "IIa", "IIb", "III")
 #: Planned flight time (s, liftoff to touchdown) below which the knee folds only by
@@ -88,57 +87,6 @@ REPLAN_SPEED = 0.02
 #: computed anyway); with fewer than MIN_FLIGHT_SAMPLES the apex's own sample is used.
 SAMPLE_EVERY = 2
 MIN_FLIGHT_SAMPLES = 8
-
-
-@dataclass(frozen=True)
-class PhaseGains:
-    """Targets and joint-level gains.
-
-    ``target_apex`` (m above the landing ground) and ``target_speed`` (m/s) of every
-    apex; hip/knee PD gains (N m/rad, N m s/rad); ``knee_hold`` (N m) pushes the
-    straight knee into its stop in stance and phase III; ``fold_angle`` (rad) of the
-    knee in IIa where stair edges lie ahead, ``fold_angle_level`` (rad) elsewhere (a
-    small fold swings and settles faster); ``vertical_tol`` (rad) thigh angle ending
-    IIa; ``straight_tol`` (rad) knee angle ending IIb; ``touch_force`` (N)
-    touchdown/liftoff threshold;
-    ``nosing_margin`` (m) clearance of the foothold from any stair edge;
-    ``leg_clearance`` (m) the straight leg must keep above a nosing it passes over at
-    touchdown; ``fit_gain`` weight of each hop in the residual fit (0 disables it);
-    ``refractory`` (s) after liftoff during which foot contact (the foot bouncing off
-    the ground) is not a touchdown.
-    """
-
-    target_apex: float = 1.1
-    target_speed: float = 1.0
-    hip_kp: float = 10000.0
-    hip_kd: float = 400.0
-    knee_kp: float = 3000.0
-    knee_kd: float = 80.0
-    knee_hold: float = 20.0
-    fold_angle: float = 1.4
-    fold_angle_level: float = 0.5
-    vertical_tol: float = 0.08
-    straight_tol: float = 0.03
-    touch_force: float = 10.0
-    nosing_margin: float = 0.06
-    leg_clearance: float = 0.08
-    fit_gain: float = 0.5
-    refractory: float = 0.03
-
-    def __post_init__(self):
-        check_real("target_apex", self.target_apex, lo=0.3, hi=3.0)
-        check_real("target_speed", self.target_speed, lo=0.0, hi=6.0)
-        for f in ("hip_kp", "hip_kd", "knee_kp", "knee_kd"):
-            check_positive(f, getattr(self, f))
-        check_real("knee_hold", self.knee_hold, lo=0.0, hi=1e3)
-        check_real("fold_angle", self.fold_angle, lo=0.0, hi=3.0)
-        check_real("fold_angle_level", self.fold_angle_level, lo=0.0, hi=3.0)
-        check_positive("vertical_tol", self.vertical_tol)
-        check_positive("straight_tol", self.straight_tol)
-        check_positive("touch_force", self.touch_force)
-        check_real("nosing_margin", self.nosing_margin, lo=0.0, hi=1.0)
-        check_real("leg_clearance", self.leg_clearance, lo=0.0, hi=1.0)
-        check_real("fit_gain", self.fit_gain, lo=0.0, hi=1.0)
 
 
 class PhaseController(StairsPlanner):
@@ -545,32 +493,6 @@ class PhaseController(StairsPlanner):
             self.fit.update(
                 prev.ballistic_apex - prev.predicted_apex - offset, vx - prev.predicted_speed
             )
-
-    def _limit_to_thrust(self, rec: HopRecord) -> None:
-        """A plan asking the thrust for more than it has (level-ground deadbeat, moved
-        footholds and the stairs' last resorts do not check) gets the most it has, and the
-        template's prediction for that: the landing is the same, the prediction honest."""
-        if not math.isfinite(rec.alpha):
-            return
-        tp, a, h = self.template, rec.alpha, rec.landing_ground - rec.ground
-        y, v = rec.apex_height, rec.speed
-        step = template_step(tp, y, v, a, h, rec.energy_input)
-        if not math.isfinite(step.bottom_length):
-            return
-        v_td = self._touchdown_speed(y, v, a, h)
-        need, lim = self._stance_need(rec.energy_input, step.bottom_length, v_td, a)
-        if abs(need) <= lim:
-            return
-        e = rec.energy_input - need + math.copysign(lim, need)
-        step = template_step(tp, y, v, a, h, e)
-        if not math.isfinite(step.apex_height):
-            return
-        rec.energy_input = e
-        rec.predicted_apex = float(step.apex_height)
-        rec.predicted_speed = float(step.speed)
-        rec.fitted_apex = self._fitted_apex(rec.predicted_apex, rec.predicted_speed)
-        rec.fitted_speed = rec.predicted_speed + self.fit.speed
-        rec.message += "; thrust-limited"
 
     def _plan_from(self, x: float, y: float, vx: float, o, apex_time: float | None = None):
         if self.hops:

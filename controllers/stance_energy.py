@@ -4,8 +4,9 @@ template's next apex to a target (the compiled secant of
 :mod:`controllers.stairs_kernels`), the loss estimates at touchdown and, from the leg's
 calibrated stance model (:mod:`controllers.anchor_calibration`), the template energy of
 a stance without thrust and the most a push adds or a pull removes at a given
-compression. Reads the controller's ``leg``, ``template`` and ``calibration``. The
-compiled search (:mod:`controllers.stairs_search`) repeats this arithmetic bit for bit.
+compression, and the cap of a plan to what the thrust has. Reads the controller's
+``leg``, ``template``, ``calibration`` and ``fit``. The compiled search
+(:mod:`controllers.stairs_search`) repeats this arithmetic bit for bit.
 Units: J, m, m/s, rad.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 import math
 
 from controllers.anchor_calibration import upper_spring_share
-from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass
+from controllers.anchor_template import CONTROL_DT_FACTOR, stance_mass, template_step
 from controllers.stairs_kernels import _energy_secant
 from leg_sim.templates.slip import MAX_STANCE_HALF_PERIODS, _result
 
@@ -131,3 +132,29 @@ class StanceEnergy:
         if need <= lq:
             return lq - need <= lim_rem
         return True
+
+    def _limit_to_thrust(self, rec) -> None:
+        """A plan asking the thrust for more than it has (level-ground deadbeat, moved
+        footholds and the stairs' last resorts do not check) gets the most it has, and the
+        template's prediction for that: the landing is the same, the prediction honest."""
+        if not math.isfinite(rec.alpha):
+            return
+        tp, a, h = self.template, rec.alpha, rec.landing_ground - rec.ground
+        y, v = rec.apex_height, rec.speed
+        step = template_step(tp, y, v, a, h, rec.energy_input)
+        if not math.isfinite(step.bottom_length):
+            return
+        v_td = self._touchdown_speed(y, v, a, h)
+        need, lim = self._stance_need(rec.energy_input, step.bottom_length, v_td, a)
+        if abs(need) <= lim:
+            return
+        e = rec.energy_input - need + math.copysign(lim, need)
+        step = template_step(tp, y, v, a, h, e)
+        if not math.isfinite(step.apex_height):
+            return
+        rec.energy_input = e
+        rec.predicted_apex = float(step.apex_height)
+        rec.predicted_speed = float(step.speed)
+        rec.fitted_apex = self._fitted_apex(rec.predicted_apex, rec.predicted_speed)
+        rec.fitted_speed = rec.predicted_speed + self.fit.speed
+        rec.message += "; thrust-limited"
