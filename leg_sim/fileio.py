@@ -18,6 +18,24 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
+def check_writable_folder(folder: Path, what: str = "output folder") -> None:
+    """Create ``folder`` and write/remove a probe file in it, so an unwritable folder fails
+    with one sentence (an InputError naming ``what``) before any work, not when its first
+    result is written."""
+    from leg_sim.validation import InputError
+
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe.", suffix=".tmp", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(
+            f"{what} {str(folder)!r} is not writable ({exc.strerror or exc})."
+        ) from None
+
+
 def _atomic_write(path: Path, write) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -146,6 +146,11 @@ def test_calibrate_command_writes_a_calibration_the_controller_loads(leg, tmp_pa
     assert AnchorCalibration.for_leg(leg, out) == cal
     assert main(["calibrate", "--hops", "3", "--out", str(out)]) == 2
     assert "--hops" in capsys.readouterr().err
+    # An output that cannot be written is refused before the calibration runs.
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["calibrate", "--out", str(blocker / "cal.json")]) == 2
+    assert "not writable" in capsys.readouterr().err
 
 
 def test_fingerprint_reads_back_from_json(leg):

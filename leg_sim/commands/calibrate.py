@@ -164,7 +164,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from leg_sim.fileio import write_json
+    from leg_sim.fileio import check_writable_folder, write_json
 
     check_int("--hops", args.hops, lo=10, hi=10000)
     check_int("--seed", args.seed, lo=0, hi=2**31 - 1)
@@ -173,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
         from leg_sim.validation import InputError
 
         raise InputError(f"--out {args.out!r} is a directory, not a JSON file path.")
+    check_writable_folder(out.parent, "--out folder")
     cal = calibrate(hops=args.hops, seed=args.seed)
     d = dict(cal.to_dict(), made_by="leg-sim calibrate", hops=args.hops, seed=args.seed)
     write_json(out, d)

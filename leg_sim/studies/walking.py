@@ -14,19 +14,17 @@ study leaves the finished stages readable. Files in ``out``:
 
 from __future__ import annotations
 
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from leg_sim.fileio import write_csv, write_json
+from leg_sim.fileio import check_writable_folder, write_csv, write_json
 from leg_sim.studies.progress import progress
 from leg_sim.templates import walker_grid as wg
 from leg_sim.templates.walker import WalkerParams
-from leg_sim.validation import InputError, check_int, check_real
+from leg_sim.validation import check_int, check_real
 
 FIG4 = (839.0, 1.068, 0.995)  # seed Fig. 4: E (J), alpha (rad), y0 (m)
 FIG5 = (812.0, 1.236, 0.953)  # seed Fig. 5
@@ -70,20 +68,6 @@ FP_HEADER = [
 ]  # fmt: skip
 
 
-def _check_writable(out: Path) -> None:
-    """Create ``out`` and write/remove a probe file in it, so an unwritable folder fails
-    with one sentence before the study starts, not when its first result is written."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".probe.", suffix=".tmp", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(
-            f"output folder {str(out)!r} is not writable ({exc.strerror or exc})."
-        ) from None
-
-
 def run_walking_study(
     out: Path,
     config: WalkingStudyConfig | None = None,
@@ -95,7 +79,7 @@ def run_walking_study(
     config = config or WalkingStudyConfig()
     params = params or WalkerParams()
     out = Path(out)
-    _check_writable(out)
+    check_writable_folder(out)
     t_start = time.perf_counter()
     grid = wg.seed_grid(params)
     summary: dict = {"n_configs": grid.size, "seed_n_completed": wg.SEED_TWO_STRIDE_COUNT}
