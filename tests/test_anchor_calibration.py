@@ -157,3 +157,47 @@ def test_fingerprint_reads_back_from_json(leg):
     fp = leg_fingerprint(leg)
     assert json.loads(json.dumps(fp)) == fp
     assert "k1" in fp and "knee_range" in fp
+
+
+def test_a_plan_beyond_the_thrust_gets_the_most_it_has_and_its_prediction(leg):
+    """A plan asking more than the thrust can add (the level-ground deadbeat does not check)
+    is cut to the model's reach at the planned compression, and its prediction is the
+    template's for the energy that is left; a plan within reach is left alone."""
+    import types
+
+    from controllers.anchor_template import template_step
+    from controllers.stairs_planner import HopRecord
+
+    ctl = PhaseController(leg)
+    ctl.reset(
+        types.SimpleNamespace(
+            time=0.0,
+            foot_force=0.0,
+            terrain=None,
+            body_pos=np.array([0.0, 1.1]),
+            body_vel=np.array([1.0, 0.0]),
+            joint_pos=np.array([0.0, 0.0, 0.0, 0.0]),
+            joint_vel=np.zeros(4),
+        )
+    )
+
+    def plan(energy):
+        step = template_step(ctl.template, 1.1, 1.0, 1.45, 0.0, energy)
+        return HopRecord(
+            0.0, 0.0, 1.1, 1.0, 0.0, 0.0, 1.1, 1.0, 1.45, energy,
+            step.apex_height, step.speed, step.apex_height, step.speed, True, "ok",
+        )  # fmt: skip
+
+    within = plan(50.0)
+    before = dataclasses.astuple(within)
+    ctl._limit_to_thrust(within)
+    assert dataclasses.astuple(within) == before
+    big = plan(400.0)
+    ctl._limit_to_thrust(big)
+    assert big.energy_input < 400.0 and big.message.endswith("thrust-limited")
+    step = template_step(ctl.template, 1.1, 1.0, 1.45, 0.0, big.energy_input)
+    assert big.predicted_apex == step.apex_height and big.predicted_speed == step.speed
+    # Exactly at the reach: the stance model's zero-thrust energy plus the push's most.
+    v_td = ctl._touchdown_speed(1.1, 1.0, 1.45, 0.0)
+    need, lim = ctl._stance_need(big.energy_input, step.bottom_length, v_td, 1.45)
+    assert need == pytest.approx(lim, rel=1e-12)
