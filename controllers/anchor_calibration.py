@@ -38,10 +38,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from leg_sim.physics import MODELS_DIR
 from leg_sim.validation import InputError
 
 #: The stored calibration of the leg in ``models/leg.xml``.
-CALIBRATION_PATH = Path(__file__).resolve().parents[1] / "models" / "leg_calibration.json"
+CALIBRATION_PATH = MODELS_DIR / "leg_calibration.json"
 #: Names of the delivered-energy model's terms, in coefficient order.
 TERMS = ("work", "force_squared_over_k1", "impact_loss", "damping_loss", "offset")
 #: The lossless actuator: all the work reaches the template, less the modelled losses.
