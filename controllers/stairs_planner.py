@@ -13,8 +13,7 @@ the stance energy model is :mod:`controllers.stance_energy`, the constants
 (:mod:`controllers.stairs_reference`) as its reference and fallback. :class:`StairsPlanner`
 is a mixin: it reads the controller's state (``leg``, ``gains``, ``template``, ``fit``,
 ``deadbeat``, ``calibration``, ``_terrain``, ``_edges``, ``_ground``, ``_stride``,
-``_fit_h``) and
-returns :class:`HopRecord` plans.
+``_fit_h``) and returns :class:`HopRecord` plans.
 """
 
 from __future__ import annotations

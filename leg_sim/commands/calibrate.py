@@ -136,6 +136,8 @@ def calibrate(*, hops: int = CALIBRATION_HOPS, seed: int = CALIBRATION_SEED):
 
 @lru_cache(maxsize=4)
 def _calibrated(fingerprint_json: str):
+    """:func:`calibrate` once per leg and process (the argument is only the cache key: the
+    calibration runs the robot model, which is that leg)."""
     return calibrate()
 
 
