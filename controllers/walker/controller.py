@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 
+from controllers.walker.climb import VirtualGround
 from controllers.walker.kinematics import hip_for_leg_angle, knee_for_length, sole_offset
 from controllers.walker.params import WalkGait
 from controllers.walker.vlo import VloPlanner
@@ -103,6 +104,8 @@ class WalkController:
         self._vlo_energy = self.gait.energy
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
         self._fold = swing_fold(geometry, self.gait)
+        #: Each leg's nut offset for the ground ahead (:mod:`controllers.walker.climb`).
+        self.ground = VirtualGround(retract_time=self.gait.retract_time)
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -119,6 +122,7 @@ class WalkController:
         dx, dz = self._offset(obs, swing)
         self._lift_angle[swing] = 2.0 * math.atan2(dx, -dz) - (math.pi / 2 - self.alpha)
         self._lift_time[swing] = obs.time - 0.5 * self.gait.swing_time
+        self.ground.start(obs.terrain, stance, float(obs.body_pos[0]) + self._offset(obs, stance)[0])
         if abs(self._offset(obs, stance)[0]) < 0.01:
             self._vlo(obs, stance, reach[stance])
 
@@ -135,7 +139,7 @@ class WalkController:
         total = sum(max(obs.force(i), 1.0) for i in stance)
         for i in stance:
             share = max(obs.force(i), 1.0) / total
-            self._stance(i, share * (need - self.gait.swing_share * swing_torque), obs.time)
+            self._stance(i, share * (need - self.gait.swing_share * swing_torque), obs)
         self.phase = "/".join(self.phases)
         cmd.changed()
         return cmd
@@ -160,6 +164,7 @@ class WalkController:
                     self._vlo(obs, i, -dz)
             elif loaded[i] and dx > 0.0:
                 self.phases[i] = "stance"
+                self.ground.touch_down(i, float(obs.body_pos[0]) + dx)
                 self._past_vlo[i] = False
                 self._push_start[other] = obs.time  # the rear leg's push-off begins
 
@@ -171,15 +176,19 @@ class WalkController:
         self._lift_time[i] = obs.time
         dx, dz = self._offset(obs, i)
         self._lift_angle[i] = math.atan2(dx, -dz)
+        self.ground.lift_off(i, obs.time)
 
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
+        """Leg ``i``'s VLO at hip height ``y`` (m) over its sole: planned as a VLO at the
+        height over the virtual ground (``y`` less the leg's nut offset)."""
         vx, vz = float(obs.body_vel[0]), float(obs.body_vel[1])
+        y -= self.ground.last_offset[i]
         self._vlo_energy = self.planner.energy(y, vx, vz)
         self.alpha = self.planner.plan(obs.time, y, vx, vz)
         self._past_vlo[i] = True
 
-    def _stance(self, i: int, hip_torque: float, time: float) -> None:
-        cmd, g = self.command, self.gait
+    def _stance(self, i: int, hip_torque: float, obs: BipedObservation) -> None:
+        cmd, g, time = self.command, self.gait, obs.time
         base = 3 * i
         cmd.kp[base + HIP] = cmd.kd[base + HIP] = 0.0
         cmd.force[base + HIP] = hip_torque
@@ -194,18 +203,21 @@ class WalkController:
             ramp = (time - self._push_start[i]) / g.thrust_ramp
             rate = thrust / g.thrust_ramp if ramp < 1.0 else 0.0  # N/s
             thrust *= min(ramp, 1.0)
-        self._thrust_command(base, thrust, rate)
+        self._thrust_command(i, thrust, rate, obs)
 
-    def _thrust_command(self, base: int, thrust: float, rate: float) -> None:
-        """The thrust ``thrust`` (N, rising at ``rate`` N/s) at the drive slots from
-        ``base``: the leg's ball screw holds its nut at ``thrust / k1`` (the upper spring's
-        rest length shifted as a force source's thrust would), a stiff servo on the nut
-        (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's speed as its velocity
-        set-point."""
-        cmd, k1 = self.command, self.geometry.upper_stiffness
+    def _thrust_command(self, i: int, thrust: float, rate: float, obs: BipedObservation) -> None:
+        """The thrust ``thrust`` (N, rising at ``rate`` N/s) of leg ``i`` now: the leg's ball screw holds its nut at ``thrust / k1`` (the upper spring's
+        rest length shifted as a force source's thrust would) plus the leg's offset for
+        the ground (:class:`~controllers.walker.climb.VirtualGround`), a stiff servo
+        on the nut (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's and the offset's
+        speed as its velocity set-point."""
+        cmd, k1, base = self.command, self.geometry.upper_stiffness, 3 * i
+        hip_x, hip_vx = float(obs.body_pos[0]), float(obs.body_vel[0])
+        stance = self.phases[i] == "stance"
+        offset, offset_rate = self.ground.offset(i, stance, obs.time, hip_x, hip_vx)
         cmd.force[base + THRUST] = 0.0
-        cmd.target[base + THRUST] = thrust / k1
-        cmd.velocity[base + THRUST] = rate / k1
+        cmd.target[base + THRUST] = thrust / k1 + offset
+        cmd.velocity[base + THRUST] = rate / k1 + offset_rate
         cmd.kp[base + THRUST], cmd.kd[base + THRUST] = SCREW_KP, SCREW_KD
 
     def _swing_targets(self, i: int, time: float) -> tuple[float, float, str]:
@@ -258,7 +270,7 @@ class WalkController:
         cmd.target[base + KNEE] = knee
         cmd.kp[base + KNEE], cmd.kd[base + KNEE] = g.knee_kp, g.knee_kd
         cmd.force[base + KNEE] = g.knee_kd * knee_rate + knee_spin
-        self._thrust_command(base, 0.0, 0.0)
+        self._thrust_command(i, 0.0, 0.0, obs)
         q, v = obs.joint_pos[i], obs.joint_vel[i]
         torque = cmd.force[base + HIP] + g.hip_kp * (hip_target - q[0]) - g.hip_kd * v[0]
         return min(max(torque, -HIP_LIMIT), HIP_LIMIT)

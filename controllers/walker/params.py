@@ -103,6 +103,9 @@ class WalkGait:
     knee_rise: float = 0.45
     knee_fall: float = 0.45
     residual_gain: float = 0.3
+    retract_time: float = 0.15
+    rise_time: float = 0.2
+    lower_time: float = 0.2
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
