@@ -79,8 +79,8 @@ def test_bad_walk_flags_exit_2_with_one_sentence(capsys, argv, flag):
 
 
 def test_walk_blind_hides_the_map_and_says_so(capsys):
-    """`--blind` gives the controller no course map; the walking controller reads none
-    yet, so the walk is the same step for step, and the JSON says it was blind."""
+    """`--blind` gives the controller no course map; on flat ground the map changes no
+    step, so the walk is the same step for step, and the JSON says it was blind."""
     outs = []
     for flags in ([], ["--blind"]):
         assert main(["walk", "--max-time", "2", "--json", *flags]) == 0

@@ -6,16 +6,17 @@ it shortens the leg by ``s`` (the spring pulls the knee's slider up its thigh); 
 under the leg's load ``F`` it lengthens or shortens the loaded leg by as much and does
 the work ``F s`` (about 800 N of load: 80 J for 10 cm, the m g dh of a 10 cm stair).
 
-The virtual ground. Through the footholds (the soles' touchdown points, and the next
-ones predicted a step length apart) runs a line of their ground heights, lowered by
-half the largest height change of the steps next to each foothold. A leg of length
-``l0 + s`` on its foothold holds the hip where a leg of length ``l0`` on that line
-would: ``s = G(x_hip) - h_foot`` (<= 0 by the lowering). So a step up by ``dh`` is
+The virtual ground ``G``. Between two footholds (the soles' touchdown points, and the
+next ones predicted a step length apart) both legs stand at once, midway: there ``G``
+is the lower foothold's ground height, and between those midway points it is linear. A
+leg of length ``l0 + s`` on its foothold holds the hip where a leg of length ``l0`` on
+``G`` would: ``s = G(x_hip) - h_foot`` (<= 0, as ``G`` is never above a foothold next to
+it). So a step up by ``dh`` is
 walked as a flat step: the swinging leg retracts (it lands ``dh`` short, clearing the
 nosing by as much more), and its stance extends it back across its stance, the hip
 rising with the line; a step down is the reverse, the stance leg retracting under load
 (negative work: the energy the drop would have added) until the full-length swing leg
-meets the lower ground where it would meet flat ground. On a slope the line is the
+meets the lower ground where it would meet flat ground. On a slope ``G`` is the
 slope itself, lowered by half a step's rise.
 
 Heights are read only from the course map (``terrain``, ``h(x)`` in m); without one
@@ -47,9 +48,12 @@ class VirtualGround:
     swing's offset (a minimum-jerk move from where it lifted off).
     """
 
-    def __init__(self, step: float = 0.52, limit: float = 0.095, retract_time: float = 0.15):
+    def __init__(self, sine: float, step: float = 0.52, limit: float = 0.095,
+                 raise_limit: float = 0.02, retract_time: float = 0.15):  # fmt: skip
+        self.sine = sine
         self.step = step
         self.limit = limit
+        self.raise_limit = raise_limit
         self.retract_time = retract_time
         self.terrain = None
         self.feet: list[tuple[float, float]] = []
@@ -91,43 +95,56 @@ class VirtualGround:
         return float(self._points()[1][KEPT])
 
     def _points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The footholds' x (m), heights (m) and the line's lowering at each (m)."""
+        """The footholds' x (m) and heights (m), and the virtual ground's height (m) at
+        each midway point between two (the lower foothold's: both legs stand there)."""
         if self._line is None:
             x = [f[0] for f in self.feet]
             x += [x[-1] + k * self.step for k in range(1, AHEAD + 1)]
-            h = [f[1] for f in self.feet] + [self._height(v) for v in x[KEPT:]]
+            h = np.array([f[1] for f in self.feet] + [self._height(v) for v in x[KEPT:]])
             change = np.abs(np.diff(h))
-            lower = 0.5 * np.maximum(np.r_[change[0], change], np.r_[change, change[-1]])
-            self._line = (np.array(x), np.array(h), np.minimum(lower, 0.5 * self.limit))
+            over = np.maximum(change - self.limit * self.sine, 0.0)
+            self._line = (np.array(x), h, np.minimum(h[1:], h[:-1]) + over)
         return self._line
 
     def line(self, x: float) -> float:
-        """The virtual ground's height (m) under the hip at ``x`` (m)."""
-        px, ph, lower = self._points()
-        return float(np.interp(x, px, ph) - np.interp(x, px, lower))
+        """The virtual ground's height (m) under the hip at ``x`` (m): linear between
+        the midway points."""
+        px, _, mid = self._points()
+        return float(np.interp(x, 0.5 * (px[1:] + px[:-1]), mid))
+
+    def rise_rate(self, hip_x: float, hip_vx: float) -> float:
+        """How fast (m/s) the virtual ground under the hip rises: its slope at ``hip_x``
+        (m) times the hip's speed ``hip_vx`` (m/s); 0 without a map."""
+        if self.terrain is None:
+            return 0.0
+        dx = 1e-3
+        return (self.line(hip_x + dx) - self.line(hip_x - dx)) / (2.0 * dx) * hip_vx
 
     def offset(self, i: int, stance: bool, time: float, hip_x: float, hip_vx: float):
-        """Leg ``i``'s nut offset (m, in [-limit, 0]) and its rate (m/s) at ``time`` (s)
-        with the hip at ``hip_x`` (m) moving at ``hip_vx`` (m/s): on its foothold in
-        stance, on the next foothold in swing (reached from the liftoff's offset by a
-        minimum-jerk move over ``retract_time``)."""
+        """Leg ``i``'s nut offset (m, in [-limit, raise_limit]) and its rate (m/s) at
+        ``time`` (s) with the hip at ``hip_x`` (m) moving at ``hip_vx`` (m/s). In stance:
+        the virtual ground under the hip less the foothold's height; in swing: the
+        virtual ground where the leg will land (midway to the next foothold) less that
+        foothold's height, reached from the liftoff's offset by a minimum-jerk move over
+        ``retract_time``. Both are divided by the sine of the touchdown angle, so that
+        the leg lands with the hip where a full leg on the virtual ground would."""
         if self.terrain is None:
             return 0.0, 0.0
-        base = self.foot_height[i] if stance else self.next_height()
-        dx = 1e-3
+        if stance:
+            base, dx = self.foot_height[i], 1e-3
 
-        def at(x: float) -> float:
-            return min(max(self.line(x) - base, -self.limit), 0.0)
+            def at(x: float) -> float:
+                return min(max((self.line(x) - base) / self.sine, -self.limit), self.raise_limit)
 
-        value = at(hip_x)
-        rate = (at(hip_x + dx) - at(hip_x - dx)) / (2.0 * dx) * hip_vx
-        if not stance:
-            t0, s0 = self._lift[i]
-            u = (time - t0) / self.retract_time
-            if u < 1.0:
-                b = _min_jerk(u)
-                slope = 30.0 * u * u * (1.0 - u) ** 2 / self.retract_time if u > 0 else 0.0
-                rate = b * rate + (value - s0) * slope
-                value = s0 + (value - s0) * b
+            self.last_offset[i] = at(hip_x)
+            return self.last_offset[i], (at(hip_x + dx) - at(hip_x - dx)) / (2.0 * dx) * hip_vx
+        px, ph, _ = self._points()
+        land = self.line(0.5 * (px[KEPT - 1] + px[KEPT]))
+        value, rate = min(max((land - ph[KEPT]) / self.sine, -self.limit), 0.0), 0.0
+        t0, s0 = self._lift[i]
+        u = (time - t0) / self.retract_time
+        if u < 1.0:
+            rate = (value - s0) * 30.0 * u * u * (1.0 - u) ** 2 / self.retract_time
+            value = s0 + (value - s0) * _min_jerk(u)
         self.last_offset[i] = value
         return value, rate

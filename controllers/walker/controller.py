@@ -8,7 +8,10 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
   distributed over the stance legs, as in Sentis & Khatib's and Pratt's walkers' torso
   control: the hip torques sum to the torque the torso needs, less what the swing hip
   already applies); from the leg's VLO to its liftoff the thrust tops up the energy
-  (``thrust_bias + thrust_gain (E* - E_vlo)``).
+  (``thrust_bias + thrust_gain (E* - E_vlo)``). On a known course every leg's nut also
+  carries its offset for the ground (:mod:`controllers.walker.climb`): the stance leg
+  lengthens going up and shortens under load going down, so that the hip walks over a
+  virtual ground as over flat ground; the swing leg is shortened for the foothold ahead.
 * ``swing``: the foot lifted after the other leg took the load (its force fell below
   ``load`` while the other foot is loaded); the knee folds (``clearance``) and the hip
   swings the leg toward the touchdown angle, on paths smooth enough for the geared
@@ -21,11 +24,12 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
   has fallen to l0 sin(alpha).
 
 At each VLO of the single stance leg (its sole passes under the hip) the touchdown angle
-of the coming step comes from :class:`controllers.walker.vlo.VloPlanner`.
+of the coming step comes from :class:`controllers.walker.vlo.VloPlanner`, fed the hip's
+height over the virtual ground and its velocity relative to it.
 
 The controller reads only what the biped senses: joint encoders, foot forces and the
-torso state of the rollout's ``truth_noise`` sensing (the simulator's plus noise; the
-biped has no state estimator yet).
+torso state of the rollout's ``truth_noise`` sensing (the simulator's plus noise) or of
+the state estimator, and the course map where it is given (``obs.terrain``).
 """
 
 from __future__ import annotations
@@ -105,7 +109,7 @@ class WalkController:
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
         self._fold = swing_fold(geometry, self.gait)
         #: Each leg's nut offset for the ground ahead (:mod:`controllers.walker.climb`).
-        self.ground = VirtualGround(retract_time=self.gait.retract_time)
+        self.ground = VirtualGround(math.sin(self.gait.alpha0), retract_time=self.gait.retract_time)
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -122,7 +126,8 @@ class WalkController:
         dx, dz = self._offset(obs, swing)
         self._lift_angle[swing] = 2.0 * math.atan2(dx, -dz) - (math.pi / 2 - self.alpha)
         self._lift_time[swing] = obs.time - 0.5 * self.gait.swing_time
-        self.ground.start(obs.terrain, stance, float(obs.body_pos[0]) + self._offset(obs, stance)[0])
+        stance_x = float(obs.body_pos[0]) + self._offset(obs, stance)[0]
+        self.ground.start(obs.terrain, stance, stance_x)
         if abs(self._offset(obs, stance)[0]) < 0.01:
             self._vlo(obs, stance, reach[stance])
 
@@ -180,9 +185,11 @@ class WalkController:
 
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
         """Leg ``i``'s VLO at hip height ``y`` (m) over its sole: planned as a VLO at the
-        height over the virtual ground (``y`` less the leg's nut offset)."""
+        height over the virtual ground (``y`` less the leg's nut offset) with the velocity
+        relative to it (less the rate it rises at under the moving hip)."""
         vx, vz = float(obs.body_vel[0]), float(obs.body_vel[1])
         y -= self.ground.last_offset[i]
+        vz -= self.ground.rise_rate(float(obs.body_pos[0]), vx)
         self._vlo_energy = self.planner.energy(y, vx, vz)
         self.alpha = self.planner.plan(obs.time, y, vx, vz)
         self._past_vlo[i] = True
@@ -206,11 +213,12 @@ class WalkController:
         self._thrust_command(i, thrust, rate, obs)
 
     def _thrust_command(self, i: int, thrust: float, rate: float, obs: BipedObservation) -> None:
-        """The thrust ``thrust`` (N, rising at ``rate`` N/s) of leg ``i`` now: the leg's ball screw holds its nut at ``thrust / k1`` (the upper spring's
-        rest length shifted as a force source's thrust would) plus the leg's offset for
-        the ground (:class:`~controllers.walker.climb.VirtualGround`), a stiff servo
-        on the nut (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's and the offset's
-        speed as its velocity set-point."""
+        """The thrust ``thrust`` (N, rising at ``rate`` N/s) of leg ``i`` now: the leg's
+        ball screw holds its nut at ``thrust / k1`` (the upper spring's rest length
+        shifted as a force source's thrust would) plus the leg's offset for the ground
+        (:class:`~controllers.walker.climb.VirtualGround`), a stiff servo on the nut
+        (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's and the offset's speed as
+        its velocity set-point."""
         cmd, k1, base = self.command, self.geometry.upper_stiffness, 3 * i
         hip_x, hip_vx = float(obs.body_pos[0]), float(obs.body_vel[0])
         stance = self.phases[i] == "stance"

@@ -78,6 +78,9 @@ class WalkGait:
 
     Fit: ``residual_gain`` in [0, 1], the weight per VLO of the online residual of the
     template's next-VLO prediction (:mod:`controllers.walker.vlo`).
+
+    Ground: ``retract_time`` (s), how long a lifted leg's thrust-screw nut takes to
+    reach its swing offset for the foothold ahead (:mod:`controllers.walker.climb`).
     """
 
     energy: float = 820.0
@@ -104,8 +107,6 @@ class WalkGait:
     knee_fall: float = 0.45
     residual_gain: float = 0.3
     retract_time: float = 0.15
-    rise_time: float = 0.2
-    lower_time: float = 0.2
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
@@ -119,6 +120,7 @@ class WalkGait:
         check_real("clearance", self.clearance, lo=0.0, hi=0.4)
         check_real("swing_share", self.swing_share, lo=0.0, hi=1.0)
         check_real("thrust_ramp", self.thrust_ramp, lo=0.001, hi=1.0)
+        check_real("retract_time", self.retract_time, lo=0.01, hi=1.0)
         for name in ("hip_kp", "hip_kd", "knee_kp", "knee_kd", "pitch_kp", "pitch_kd",
                      "thrust_bias", "thrust_gain", "thrust_max", "load"):  # fmt: skip
             check_real(name, getattr(self, name), lo=0.0, hi=1e5)

@@ -73,8 +73,8 @@ def walk(
     :class:`~controllers.walker.params.WalkGait` fields to change; ``wrap(controller)``, if
     given, returns the controller the rollout runs instead (e.g. a probe); ``push``: a
     :class:`~leg_sim.biped_push.TorsoPush` on the torso (None: no push); ``blind``: the
-    controller gets no course map (the walking controller reads none yet, so this changes
-    no step today); ``estimator``: sense with the encoders, foot forces and torso IMU only
+    controller gets no course map (the walking controller then walks every step as on
+    flat ground); ``estimator``: sense with the encoders, foot forces and torso IMU only
     (``sensing="imu"``) and feed the controller the state estimator's torso state
     (:mod:`controllers.walker.estimator`) instead of the simulator's plus noise
     (``record_estimate`` keeps its history on the result's ``driver``). Every log row's
@@ -150,9 +150,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "backward), over 0.1 s from --push-time")  # fmt: skip
     parser.add_argument("--push-time", type=real, default=None, metavar="T",
                         help="when the push starts, s (needs --push)")  # fmt: skip
-    parser.add_argument(
-        "--blind", action="store_true", help="hide the course map (the controllers read none yet)"
-    )
+    parser.add_argument("--blind", action="store_true",
+                        help="hide the course map (the walk takes all ground as flat)")  # fmt: skip
     parser.add_argument("--estimator", action="store_true",
                         help="sense with the encoders, foot forces and torso IMU only and "
                         "feed the controller a state estimator's torso state")  # fmt: skip
