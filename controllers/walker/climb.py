@@ -48,9 +48,8 @@ class VirtualGround:
     swing's offset (a minimum-jerk move from where it lifted off).
     """
 
-    def __init__(self, sine: float, step: float = 0.52, limit: float = 0.095,
-                 raise_limit: float = 0.02, retract_time: float = 0.15):  # fmt: skip
-        self.sine = sine
+    def __init__(self, step: float = 0.52, limit: float = 0.095, raise_limit: float = 0.02,
+                 retract_time: float = 0.15):  # fmt: skip
         self.step = step
         self.limit = limit
         self.raise_limit = raise_limit
@@ -79,16 +78,17 @@ class VirtualGround:
     def touch_down(self, i: int, foot_x: float) -> None:
         """Leg ``i`` landed at ``foot_x`` (m): a new foothold; the step length follows
         the measured one."""
-        last = self.feet[-1][0]
+        last = self.feet[-1][0] if self.feet else math.nan
         if 0.3 < foot_x - last < 0.8:
             self.step += 0.3 * (foot_x - last - self.step)
         self.feet = [*self.feet[1 - KEPT :], (foot_x, self._height(foot_x))]
         self.foot_height[i] = self.feet[-1][1]
         self._line = None
 
-    def lift_off(self, i: int, time: float) -> None:
-        """Leg ``i`` lifted at ``time`` (s): its nut moves to the swing's offset."""
-        self._lift[i] = (time, self.last_offset[i])
+    def lift_off(self, i: int, time: float, offset: float) -> None:
+        """Leg ``i`` lifted at ``time`` (s) with its nut at ``offset`` (m): from there
+        the nut moves to the swing's offset."""
+        self._lift[i] = (time, offset)
 
     def next_height(self) -> float:
         """The ground height (m) at the next foothold predicted."""
@@ -102,7 +102,7 @@ class VirtualGround:
             x += [x[-1] + k * self.step for k in range(1, AHEAD + 1)]
             h = np.array([f[1] for f in self.feet] + [self._height(v) for v in x[KEPT:]])
             change = np.abs(np.diff(h))
-            over = np.maximum(change - self.limit * self.sine, 0.0)
+            over = np.maximum(change - self.limit, 0.0)
             self._line = (np.array(x), h, np.minimum(h[1:], h[:-1]) + over)
         return self._line
 
@@ -120,27 +120,39 @@ class VirtualGround:
         dx = 1e-3
         return (self.line(hip_x + dx) - self.line(hip_x - dx)) / (2.0 * dx) * hip_vx
 
-    def offset(self, i: int, stance: bool, time: float, hip_x: float, hip_vx: float):
+    def landing(self, alpha: float) -> tuple[float, float]:
+        """(touchdown angle rad from the horizontal, nut offset m) of the swing leg for
+        the touchdown angle ``alpha`` (rad) on the virtual ground: the sole meets the
+        next foothold, ``d`` above the virtual ground where the leg lands (midway to
+        it), just where a full leg at ``alpha`` would meet the virtual ground, at the
+        angle and length of the line from the hip to it (``d`` = 0: ``alpha``, 0)."""
+        if self.terrain is None:
+            return alpha, 0.0
+        px, ph, _ = self._points()
+        d = ph[KEPT] - self.line(0.5 * (px[KEPT - 1] + px[KEPT]))
+        down, ahead = math.sin(alpha) - d, math.cos(alpha)
+        offset = min(max(math.hypot(down, ahead) - 1.0, -self.limit), 0.0)
+        return math.atan2(down, ahead), offset
+
+    def offset(self, i: int, stance: bool, time: float, hip_x: float, hip_vx: float,
+               axis: float, alpha: float) -> tuple[float, float]:  # fmt: skip
         """Leg ``i``'s nut offset (m, in [-limit, raise_limit]) and its rate (m/s) at
-        ``time`` (s) with the hip at ``hip_x`` (m) moving at ``hip_vx`` (m/s). In stance:
-        the virtual ground under the hip less the foothold's height; in swing: the
-        virtual ground where the leg will land (midway to the next foothold) less that
-        foothold's height, reached from the liftoff's offset by a minimum-jerk move over
-        ``retract_time``. Both are divided by the sine of the touchdown angle, so that
-        the leg lands with the hip where a full leg on the virtual ground would."""
+        ``time`` (s) with the hip at ``hip_x`` (m) moving at ``hip_vx`` (m/s). In stance
+        the offset moves the leg's virtual foot (where a full leg would end) straight
+        below the sole onto the virtual ground: the virtual ground under the hip less
+        the foothold's height times ``axis``, the cosine of the leg's angle from the
+        vertical; in swing it is :meth:`landing`'s for the touchdown angle ``alpha``
+        (rad), reached from the liftoff's offset by a minimum-jerk move over
+        ``retract_time``."""
         if self.terrain is None:
             return 0.0, 0.0
         if stance:
             base, dx = self.foot_height[i], 1e-3
-
-            def at(x: float) -> float:
-                return min(max((self.line(x) - base) / self.sine, -self.limit), self.raise_limit)
-
-            self.last_offset[i] = at(hip_x)
-            return self.last_offset[i], (at(hip_x + dx) - at(hip_x - dx)) / (2.0 * dx) * hip_vx
-        px, ph, _ = self._points()
-        land = self.line(0.5 * (px[KEPT - 1] + px[KEPT]))
-        value, rate = min(max((land - ph[KEPT]) / self.sine, -self.limit), 0.0), 0.0
+            value = (self.line(hip_x) - base) * axis
+            rise = (self.line(hip_x + dx) - self.line(hip_x - dx)) / (2.0 * dx)
+            self.last_offset[i] = min(max(value, -self.limit), self.raise_limit)
+            return self.last_offset[i], rise * hip_vx * axis
+        value, rate = self.landing(alpha)[1], 0.0
         t0, s0 = self._lift[i]
         u = (time - t0) / self.retract_time
         if u < 1.0:

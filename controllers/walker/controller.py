@@ -106,10 +106,14 @@ class WalkController:
         self._lift_time = [0.0, 0.0]
         self._lift_angle = [0.0, 0.0]
         self._vlo_energy = self.gait.energy
+        #: Each leg's nut offset (m) last commanded for the ground.
+        self._nut_offset = [0.0, 0.0]
+        #: The observation of this control period (the nut offsets read the hip's state).
+        self._obs: BipedObservation | None = None
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
         self._fold = swing_fold(geometry, self.gait)
         #: Each leg's nut offset for the ground ahead (:mod:`controllers.walker.climb`).
-        self.ground = VirtualGround(math.sin(self.gait.alpha0), retract_time=self.gait.retract_time)
+        self.ground = VirtualGround(retract_time=self.gait.retract_time)
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -133,6 +137,7 @@ class WalkController:
 
     def act(self, obs: BipedObservation) -> JointCommand:
         """The drive command for this control period."""
+        self._obs = obs
         self._advance_phases(obs)
         cmd = self.command
         swing_torque = 0.0
@@ -144,7 +149,7 @@ class WalkController:
         total = sum(max(obs.force(i), 1.0) for i in stance)
         for i in stance:
             share = max(obs.force(i), 1.0) / total
-            self._stance(i, share * (need - self.gait.swing_share * swing_torque), obs)
+            self._stance(i, share * (need - self.gait.swing_share * swing_torque), obs.time)
         self.phase = "/".join(self.phases)
         cmd.changed()
         return cmd
@@ -181,7 +186,7 @@ class WalkController:
         self._lift_time[i] = obs.time
         dx, dz = self._offset(obs, i)
         self._lift_angle[i] = math.atan2(dx, -dz)
-        self.ground.lift_off(i, obs.time)
+        self.ground.lift_off(i, obs.time, self._nut_offset[i])
 
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
         """Leg ``i``'s VLO at hip height ``y`` (m) over its sole: planned as a VLO at the
@@ -194,8 +199,8 @@ class WalkController:
         self.alpha = self.planner.plan(obs.time, y, vx, vz)
         self._past_vlo[i] = True
 
-    def _stance(self, i: int, hip_torque: float, obs: BipedObservation) -> None:
-        cmd, g, time = self.command, self.gait, obs.time
+    def _stance(self, i: int, hip_torque: float, time: float) -> None:
+        cmd, g = self.command, self.gait
         base = 3 * i
         cmd.kp[base + HIP] = cmd.kd[base + HIP] = 0.0
         cmd.force[base + HIP] = hip_torque
@@ -210,23 +215,33 @@ class WalkController:
             ramp = (time - self._push_start[i]) / g.thrust_ramp
             rate = thrust / g.thrust_ramp if ramp < 1.0 else 0.0  # N/s
             thrust *= min(ramp, 1.0)
-        self._thrust_command(i, thrust, rate, obs)
+        self._thrust_command(base, thrust, rate)
 
-    def _thrust_command(self, i: int, thrust: float, rate: float, obs: BipedObservation) -> None:
-        """The thrust ``thrust`` (N, rising at ``rate`` N/s) of leg ``i`` now: the leg's
-        ball screw holds its nut at ``thrust / k1`` (the upper spring's rest length
-        shifted as a force source's thrust would) plus the leg's offset for the ground
-        (:class:`~controllers.walker.climb.VirtualGround`), a stiff servo on the nut
-        (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's and the offset's speed as
-        its velocity set-point."""
-        cmd, k1, base = self.command, self.geometry.upper_stiffness, 3 * i
-        hip_x, hip_vx = float(obs.body_pos[0]), float(obs.body_vel[0])
-        stance = self.phases[i] == "stance"
-        offset, offset_rate = self.ground.offset(i, stance, obs.time, hip_x, hip_vx)
+    def _thrust_command(self, base: int, thrust: float, rate: float) -> None:
+        """The thrust ``thrust`` (N, rising at ``rate`` N/s) at the drive slots from
+        ``base`` (leg ``base // 3``'s) now: the leg's ball screw holds its nut at
+        ``thrust / k1`` (the upper spring's rest length shifted as a force source's
+        thrust would) plus the leg's offset for the ground (:meth:`_ground_offset`), a
+        stiff servo on the nut (:data:`SCREW_KP`, :data:`SCREW_KD`) with the ramp's and
+        the offset's speed as its velocity set-point."""
+        cmd, k1, i, obs = self.command, self.geometry.upper_stiffness, base // 3, self._obs
+        offset = offset_rate = 0.0
+        if obs is not None:
+            offset, offset_rate = self._ground_offset(obs, i)
+        self._nut_offset[i] = offset
         cmd.force[base + THRUST] = 0.0
         cmd.target[base + THRUST] = thrust / k1 + offset
         cmd.velocity[base + THRUST] = rate / k1 + offset_rate
         cmd.kp[base + THRUST], cmd.kd[base + THRUST] = SCREW_KP, SCREW_KD
+
+    def _ground_offset(self, obs: BipedObservation, i: int) -> tuple[float, float]:
+        """Leg ``i``'s nut offset (m) and its rate (m/s) for the ground now
+        (:meth:`~controllers.walker.climb.VirtualGround.offset`)."""
+        hip_x, hip_vx = float(obs.body_pos[0]), float(obs.body_vel[0])
+        dx, dz = self._offset(obs, i)
+        axis = -dz / max(math.hypot(dx, dz), 1e-6)  # the leg's angle from the vertical
+        stance = self.phases[i] == "stance"
+        return self.ground.offset(i, stance, obs.time, hip_x, hip_vx, axis, self.alpha)
 
     def _swing_targets(self, i: int, time: float) -> tuple[float, float, str]:
         """Leg ``i``'s swing path at ``time``: (sole-line angle from vertical, positive
@@ -238,7 +253,7 @@ class WalkController:
         leaves and reaches straight with zero rate and acceleration."""
         g = self.gait
         s = min(max((time - self._lift_time[i]) / g.swing_time, 0.0), 1.0)
-        final = math.pi / 2 - self.alpha
+        final = math.pi / 2 - self.ground.landing(self.alpha)[0]
         blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
         angle = self._lift_angle[i] + (final - self._lift_angle[i]) * blend
         rise = _min_jerk(s / g.knee_rise)
@@ -278,7 +293,7 @@ class WalkController:
         cmd.target[base + KNEE] = knee
         cmd.kp[base + KNEE], cmd.kd[base + KNEE] = g.knee_kp, g.knee_kd
         cmd.force[base + KNEE] = g.knee_kd * knee_rate + knee_spin
-        self._thrust_command(i, 0.0, 0.0, obs)
+        self._thrust_command(base, 0.0, 0.0)
         q, v = obs.joint_pos[i], obs.joint_vel[i]
         torque = cmd.force[base + HIP] + g.hip_kp * (hip_target - q[0]) - g.hip_kd * v[0]
         return min(max(torque, -HIP_LIMIT), HIP_LIMIT)
