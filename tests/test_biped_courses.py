@@ -8,9 +8,13 @@ shorten it under load going down)."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
+from controllers.walker.climb import VirtualGround
 from leg_sim.commands.walk import walk
+from leg_sim.terrain import load_course
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -32,3 +36,60 @@ def test_the_biped_walks_up_and_down_the_5_percent_slope(seed):
     assert s["distance"] >= 24.0  # the whole course: 3 m flat, 8 up, 2, 8 down, 3
     assert s["double_support_fraction"] > 0.2 and s["flight_fraction"] < 0.01
     assert s["torso_pitch_rms"] < 0.06
+
+
+def test_without_the_map_the_slope_is_walked_as_flat_ground_and_the_walk_falls():
+    """--blind: no map, every nut offset 0; the uphill then costs energy the flat gait
+    never puts in, and the biped falls a few steps up the slope (measured: at 3.2 m)."""
+    s = walk("biped_slope", seed=0, blind=True).summary
+    assert s["status"] == "fell"
+    assert s["distance"] < 8.0
+
+
+STAIRS_ANGLE = math.radians(69.0)
+
+
+def _on_stairs(foot_x: float) -> VirtualGround:
+    """A virtual ground over the stairs course, the left sole at ``foot_x`` (m), 0.5 m
+    steps (one per tread)."""
+    ground = VirtualGround(step=0.5)
+    ground.start(load_course("biped_stairs").height, 0, foot_x)
+    return ground
+
+
+def test_the_virtual_ground_is_flat_and_every_offset_zero_without_a_map():
+    ground = VirtualGround()
+    ground.start(None, 0, 1.0)
+    assert ground.offset(0, True, 0.0, 1.2, 1.1, 0.95, STAIRS_ANGLE) == (0.0, 0.0)
+    assert ground.offset(1, False, 0.0, 1.2, 1.1, 0.95, STAIRS_ANGLE) == (0.0, 0.0)
+    assert ground.landing(STAIRS_ANGLE) == (STAIRS_ANGLE, 0.0)
+
+
+def test_a_step_up_is_landed_short_and_climbed_by_the_stance_nut():
+    """Onto a 10 cm stair: the swing leg lands at the length of the line from where a
+    full leg would meet the virtual ground to the tread (0.907 m, within the screw's
+    0.1 m), and the stance nut on the tread extends by the rise across its stance
+    (midway point to midway point)."""
+    ground = _on_stairs(2.75)  # the last flat foothold; the next is on the first tread
+    alpha, offset = ground.landing(STAIRS_ANGLE)
+    d = 0.1 - ground.line(3.0)  # the tread above the virtual ground where the leg lands
+    assert offset == pytest.approx(math.hypot(math.cos(STAIRS_ANGLE),
+                                              math.sin(STAIRS_ANGLE) - d) - 1.0)  # fmt: skip
+    assert -0.1 < offset < -0.085 and alpha < STAIRS_ANGLE
+    ground.touch_down(1, 3.25)  # on the first tread
+    start, _ = ground.offset(1, True, 0.0, 3.0, 1.1, 1.0, STAIRS_ANGLE)
+    end, rate = ground.offset(1, True, 0.0, 3.5, 1.1, 1.0, STAIRS_ANGLE)
+    assert start == pytest.approx(offset, abs=0.01) and end >= 0.0
+    assert end - start == pytest.approx(0.1, abs=0.01) and rate > 0.0
+
+
+def test_a_step_down_is_shed_by_the_stance_nut_and_landed_at_full_length():
+    """Off the top landing: the stance leg on it shortens across its stance by the
+    10 cm drop ahead (under load: negative work), and the swing leg lands at full
+    length on the lower tread."""
+    ground = _on_stairs(8.75)  # the last foothold on the landing (the edge at 9.0 m)
+    assert ground.landing(STAIRS_ANGLE) == (pytest.approx(STAIRS_ANGLE, abs=0.01), 0.0)
+    before, _ = ground.offset(0, True, 0.0, 8.5, 1.1, 1.0, STAIRS_ANGLE)
+    after, rate = ground.offset(0, True, 0.0, 9.0, 1.1, 1.0, STAIRS_ANGLE)
+    assert before == pytest.approx(0.0, abs=1e-9)
+    assert after == pytest.approx(-0.095, abs=0.006) and rate < 0.0

@@ -8,16 +8,24 @@ the work ``F s`` (about 800 N of load: 80 J for 10 cm, the m g dh of a 10 cm sta
 
 The virtual ground ``G``. Between two footholds (the soles' touchdown points, and the
 next ones predicted a step length apart) both legs stand at once, midway: there ``G``
-is the lower foothold's ground height, and between those midway points it is linear. A
-leg of length ``l0 + s`` on its foothold holds the hip where a leg of length ``l0`` on
-``G`` would: ``s = G(x_hip) - h_foot`` (<= 0, as ``G`` is never above a foothold next to
-it). So a step up by ``dh`` is
-walked as a flat step: the swinging leg retracts (it lands ``dh`` short, clearing the
-nosing by as much more), and its stance extends it back across its stance, the hip
-rising with the line; a step down is the reverse, the stance leg retracting under load
-(negative work: the energy the drop would have added) until the full-length swing leg
-meets the lower ground where it would meet flat ground. On a slope ``G`` is the
-slope itself, lowered by half a step's rise.
+is the lower foothold's ground height (raised by what a height change exceeds the
+screw's reach by), and between those midway points it is linear. A stance leg's offset
+puts its virtual foot (where a leg of rest length would end) straight below its sole on
+``G``: ``s = (G(x_hip) - h_foot) cos(theta)``, ``theta`` the leg's angle from the
+vertical (<= 0, as ``G`` is never above a foothold next to it). As ``G`` rises at a
+steady rate ``w`` under the moving hip, the hip over its virtual foot moves as over
+flat ground seen from a frame rising at ``w``, so the walk's VLO is planned on the
+height over ``G`` and the velocity relative to it. The swing leg lands at the angle and
+length of the line from the hip, where a full leg would touch ``G``, to the foothold.
+
+So a step up by ``dh`` is walked as a flat step: the swinging leg retracts (it lands
+about ``dh`` short, clearing the nosing by as much more) and its stance extends it back,
+the hip rising with ``G`` (the nut's work, about ``F dh``, is the climb's); a step down
+is the reverse, the stance leg retracting under load (negative work: the energy the
+drop would have added) until the full-length swing leg meets the lower ground where it
+would meet flat ground. On a slope ``G`` is the slope itself, lowered by half a step's
+rise; on the 10 cm stairs of ``biped_stairs`` a landing takes 0.093 m of the screw's
+0.1 m.
 
 Heights are read only from the course map (``terrain``, ``h(x)`` in m); without one
 (``--blind``) every offset is 0 and the walk is the flat one.
@@ -44,7 +52,8 @@ class VirtualGround:
 
     ``step``: the step length (m) the next footholds are predicted at, updated from the
     measured steps; ``limit``: the most (m) a nut may be retracted (the screw's travel
-    less a margin); ``retract_time``: the time (s) a lifted leg's nut takes to reach the
+    less a margin); ``raise_limit``: the most (m) a stance nut may be extended past its
+    rest; ``retract_time``: the time (s) a lifted leg's nut takes to reach the
     swing's offset (a minimum-jerk move from where it lifted off).
     """
 
