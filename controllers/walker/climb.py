@@ -94,10 +94,10 @@ class VirtualGround:
         self.foot_height[i] = self.feet[-1][1]
         self._line = None
 
-    def lift_off(self, i: int, time: float, offset: float) -> None:
-        """Leg ``i`` lifted at ``time`` (s) with its nut at ``offset`` (m): from there
-        the nut moves to the swing's offset."""
-        self._lift[i] = (time, offset)
+    def lift_off(self, i: int, time: float) -> None:
+        """Leg ``i`` lifted at ``time`` (s): from its last offset its nut moves to the
+        swing's."""
+        self._lift[i] = (time, self.last_offset[i])
 
     def next_height(self) -> float:
         """The ground height (m) at the next foothold predicted."""

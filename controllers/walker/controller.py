@@ -106,8 +106,6 @@ class WalkController:
         self._lift_time = [0.0, 0.0]
         self._lift_angle = [0.0, 0.0]
         self._vlo_energy = self.gait.energy
-        #: Each leg's nut offset (m) last commanded for the ground.
-        self._nut_offset = [0.0, 0.0]
         #: The observation of this control period (the nut offsets read the hip's state).
         self._obs: BipedObservation | None = None
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
@@ -186,7 +184,7 @@ class WalkController:
         self._lift_time[i] = obs.time
         dx, dz = self._offset(obs, i)
         self._lift_angle[i] = math.atan2(dx, -dz)
-        self.ground.lift_off(i, obs.time, self._nut_offset[i])
+        self.ground.lift_off(i, obs.time)
 
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
         """Leg ``i``'s VLO at hip height ``y`` (m) over its sole: planned as a VLO at the
@@ -228,7 +226,6 @@ class WalkController:
         offset = offset_rate = 0.0
         if obs is not None:
             offset, offset_rate = self._ground_offset(obs, i)
-        self._nut_offset[i] = offset
         cmd.force[base + THRUST] = 0.0
         cmd.target[base + THRUST] = thrust / k1 + offset
         cmd.velocity[base + THRUST] = rate / k1 + offset_rate
@@ -239,7 +236,7 @@ class WalkController:
         (:meth:`~controllers.walker.climb.VirtualGround.offset`)."""
         hip_x, hip_vx = float(obs.body_pos[0]), float(obs.body_vel[0])
         dx, dz = self._offset(obs, i)
-        axis = -dz / max(math.hypot(dx, dz), 1e-6)  # the leg's angle from the vertical
+        axis = -dz / max(math.hypot(dx, dz), 1e-6)  # cosine of the leg's angle from vertical
         stance = self.phases[i] == "stance"
         return self.ground.offset(i, stance, obs.time, hip_x, hip_vx, axis, self.alpha)
 
