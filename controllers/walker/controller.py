@@ -189,7 +189,7 @@ class WalkController:
         thrust = rate = 0.0
         if self._past_vlo[i] and time > self._push_start[i]:
             # Push-off: the rear leg in double support, ramped in over thrust_ramp.
-            deficit = g.energy - self._vlo_energy
+            deficit = self.planner.energy_goal - self._vlo_energy
             thrust = min(max(g.thrust_bias + g.thrust_gain * deficit, 0.0), g.thrust_max)
             ramp = (time - self._push_start[i]) / g.thrust_ramp
             rate = thrust / g.thrust_ramp if ramp < 1.0 else 0.0  # N/s

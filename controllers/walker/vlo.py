@@ -9,6 +9,12 @@ of the gait's nominal angle in two strides (the two-step deadbeat of
 least miss: see :meth:`VloPlanner._least_miss`), hands back theta_n for the coming
 touchdown and keeps what the template predicts for the next VLO, so the walk can be
 compared with it (:attr:`VloPlanner.records`).
+
+For the gait the biped's own return map was identified for (the default walk at
+1.1 m/s), :attr:`VloPlanner.stabiliser` replaces that plan: an LQR gain on the map
+(:mod:`controllers.walker.stabiliser`) sets both the touchdown angle and the energy the
+push-off thrust aims at (:attr:`VloPlanner.energy_goal`; the gait's ``energy``
+otherwise). The template's predictions are still recorded.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import numpy as np
 
 from controllers.deadbeat.walking import two_step, walking_target
 from controllers.walker.params import WalkGait
+from controllers.walker.stabiliser import stored_stabiliser
 from leg_sim.templates.walker import WalkerParams, stride_map
 
 #: How far (rad) a planned touchdown angle may stray from the nominal one.
@@ -41,7 +48,8 @@ class VloRecord:
     touchdown angle planned at it (``alpha``, rad) and the template's predictions of the
     next VLO ((y m, beta rad); NaN when the stride fails in the template): ``raw`` from
     the fixed fit (the energy offset) alone, ``predicted`` with the online residual
-    added (the fitted template)."""
+    added (the fitted template); ``energy_goal`` (J), the measured energy the coming
+    push-off thrust aims at."""
 
     time: float
     y: float
@@ -50,6 +58,7 @@ class VloRecord:
     alpha: float
     predicted: tuple[float, float]
     raw: tuple[float, float] = (math.nan, math.nan)
+    energy_goal: float = math.nan
 
 
 class VloPlanner:
@@ -65,6 +74,13 @@ class VloPlanner:
         self.residual = np.zeros(2)
         self._residual_samples = 0
         self._guess = np.array([gait.alpha0, gait.alpha0])
+        #: The feedback on the biped's own return map that replaces the template's deadbeat
+        #: (:class:`controllers.walker.stabiliser.Stabiliser`, or anything with its
+        #: ``command(y, beta, energy) -> (alpha, energy_goal)``); None: the template's.
+        #: The stored map's where it was identified for this gait.
+        self.stabiliser = stored_stabiliser(gait)
+        #: The measured energy (J) the rear leg's push-off thrust aims at this stride.
+        self.energy_goal = gait.energy
 
     def _update_residual(self, y: float, beta: float) -> None:
         """Fold what this VLO missed the last fixed-fit prediction by into the residual."""
@@ -88,7 +104,10 @@ class VloPlanner:
         psi = np.array([y, beta])
         alpha0 = self.gait.alpha0
         alpha = alpha0
-        if self.gait.deadbeat and 0.0 < y < self.template.rest_length:
+        self.energy_goal = self.gait.energy
+        if self.gait.deadbeat and self.stabiliser is not None:
+            alpha, self.energy_goal = self.stabiliser.command(y, beta, energy)
+        elif self.gait.deadbeat and 0.0 < y < self.template.rest_length:
             angles = self._least_miss(fitted, psi)
             if np.all(np.isfinite(angles)):
                 self._guess = np.clip(angles, alpha0 - ANGLE_SPAN, alpha0 + ANGLE_SPAN)
@@ -98,7 +117,9 @@ class VloPlanner:
             nxt = stride_map(self.template, fitted, alpha, psi)
             raw = (float(nxt[0]), float(nxt[1]))
         predicted = (raw[0] + float(self.residual[0]), raw[1] + float(self.residual[1]))
-        self.records.append(VloRecord(time, y, beta, energy, alpha, predicted, raw))
+        self.records.append(
+            VloRecord(time, y, beta, energy, alpha, predicted, raw, self.energy_goal)
+        )
         return alpha
 
     def _least_miss(self, energy: float, psi: np.ndarray) -> np.ndarray:

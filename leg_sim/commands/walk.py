@@ -32,6 +32,7 @@ from leg_sim.commands.walk_sensing import biped_rollout
 from leg_sim.commands.walk_start import SPEED_RANGE, walking_start
 from leg_sim.commands.walk_summary import (
     DEFAULT_COURSE,
+    RECOVERY_BAND,
     WalkRun,
     gait_summary,
     push_summary_of,
@@ -105,12 +106,12 @@ def walk(
 
 def push_summary(ctl, push) -> dict:
     """The push and the walk's answer to it (:func:`push_summary_of` at the walk's VLOs:
-    (y m, beta rad, speed m/s))."""
+    (y m, beta rad, speed m/s), with ``recovery_strides`` against :data:`RECOVERY_BAND`)."""
     records = ctl.planner.records
     template = ctl.planner.template
     times = np.array([r.time for r in records])
     states = np.array([(r.y, r.beta, template.vlo_speed(r.energy, r.y)) for r in records])
-    return push_summary_of((times, states), push)
+    return push_summary_of((times, states), push, band=RECOVERY_BAND)
 
 
 def summarize(res, ctl, physics, energy: float) -> dict:

@@ -30,24 +30,38 @@ class WalkRun:
 #: its mean over the last :data:`SETTLE_REFERENCE` VLOs before the push.
 SETTLE_TOLERANCE = (0.01, 0.05, 0.05)
 SETTLE_REFERENCE = 4
+#: The walking gait's own noise band (y m, beta rad, speed m/s): the largest deviation of
+#: an unpushed flat walk's VLO from the mean of the :data:`SETTLE_REFERENCE` VLOs before
+#: it, over noise seeds 0-5 and 30 s each (``scripts/walk_push_recovery.py``; measured
+#: (0.0010, 0.0235, 0.0071) with the stabiliser on the biped's return map), rounded up.
+#: (The walker template's deadbeat alone wanders 5 times as far: (0.0054, 0.105, 0.032).)
+RECOVERY_BAND = (0.0012, 0.025, 0.008)
 
 
-def push_summary_of(gait_states: tuple[np.ndarray, np.ndarray], push) -> dict:
+def push_summary_of(gait_states: tuple[np.ndarray, np.ndarray], push, band=None) -> dict:
     """The push and the gait's answer to it: ``impulse`` (N s), ``time`` (s),
     ``duration`` (s), ``strides_to_recover`` (of the (times s, states) ``gait_states``
     (rows: height m, angle rad, speed m/s), the count after the push until every later
     one stays within :data:`SETTLE_TOLERANCE` of the mean of the
-    :data:`SETTLE_REFERENCE` before it; None: not recovered by the end)."""
+    :data:`SETTLE_REFERENCE` before it; None: not recovered by the end) and, with a
+    ``band`` (the gait's own noise band, per state column, e.g. :data:`RECOVERY_BAND`),
+    ``recovery_strides``: the same count with the band as the tolerance (the VLOs after
+    the push until every later one, at least three to the end, is back within the
+    band of the pre-push mean; None: not by the end)."""
     from leg_sim.walk_metrics import strides_to_settle
 
     times, states = gait_states
     before = states[times <= push.time][-SETTLE_REFERENCE:]
-    recover = None
-    if len(before) == SETTLE_REFERENCE:
-        recover = strides_to_settle(times, states, push.time, before.mean(axis=0),
-                                    np.array(SETTLE_TOLERANCE))  # fmt: skip
-    return {"impulse": push.impulse, "time": push.time, "duration": push.duration,
-            "strides_to_recover": recover}  # fmt: skip
+    out = {"impulse": push.impulse, "time": push.time, "duration": push.duration}
+    bands = {"strides_to_recover": SETTLE_TOLERANCE}
+    if band is not None:
+        bands["recovery_strides"] = band
+    for key, tolerance in bands.items():
+        out[key] = None
+        if len(before) == SETTLE_REFERENCE:
+            out[key] = strides_to_settle(times, states, push.time, before.mean(axis=0),
+                                         np.array(tolerance))  # fmt: skip
+    return out
 
 
 def gait_summary(res, physics, initially: dict[str, bool], start_downs: int) -> dict:

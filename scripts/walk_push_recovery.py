@@ -1,0 +1,86 @@
+"""The walking biped's steady noise band and its recovery from torso pushes.
+
+1. The band: over ``--seeds`` unpushed flat walks of ``--max-time`` s, each VLO's
+   (y m, beta rad, speed m/s) against the mean of the
+   :data:`~leg_sim.commands.walk_summary.SETTLE_REFERENCE` VLOs before it (the reference
+   a push's recovery is measured from), from the 8th VLO on: the largest deviation per
+   component (what ``RECOVERY_BAND`` in ``leg_sim/commands/walk_summary.py`` holds,
+   rounded up).
+2. The recovery: forward pushes of 5, 10 and 20 N s starting at the mid-stance VLO
+   nearest 5 s, per seed: the walk's ``recovery_strides`` (against ``RECOVERY_BAND``)
+   and the same count against the band just measured (the gait's own: they differ
+   for ``--template``), with the stabiliser on the biped's return map (the default) or
+   the walker template's deadbeat instead (``--template``).
+
+Run ``python scripts/walk_push_recovery.py`` (a few minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from leg_sim.biped_push import TorsoPush
+from leg_sim.commands.walk import walk
+from leg_sim.commands.walk_summary import SETTLE_REFERENCE, push_summary_of
+
+#: The VLO the band is measured from (the start's transient before it).
+BAND_FROM = 8
+
+
+def vlo_states(run) -> tuple[np.ndarray, np.ndarray]:
+    """(times s, rows of (y m, beta rad, speed m/s)) at a walk's VLOs."""
+    recs = run.controller.planner.records
+    tpl = run.controller.planner.template
+    times = np.array([r.time for r in recs])
+    return times, np.array([(r.y, r.beta, tpl.vlo_speed(r.energy, r.y)) for r in recs])
+
+
+def template_only(ctl):
+    """Plan with the walker template's deadbeat (no stabiliser)."""
+    ctl.planner.stabiliser = None
+    return ctl
+
+
+def band(seeds: int, max_time: float, wrap) -> np.ndarray:
+    """The largest deviation (y, beta, speed) of a VLO from the mean of the ones before."""
+    worst = np.zeros(3)
+    for seed in range(seeds):
+        _, states = vlo_states(walk(None, seed=seed, max_time=max_time, wrap=wrap))
+        for k in range(max(BAND_FROM, SETTLE_REFERENCE), len(states)):
+            ref = states[k - SETTLE_REFERENCE : k].mean(axis=0)
+            worst = np.maximum(worst, np.abs(states[k] - ref))
+    return worst
+
+
+def mid_stance_time(wrap, seed: int, near: float = 5.0) -> float:
+    """The time (s) of the VLO nearest ``near`` in the unpushed walk (the same until then)."""
+    times, _ = vlo_states(walk(None, seed=seed, max_time=near + 1.0, wrap=wrap))
+    return float(times[np.argmin(np.abs(times - near))])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--max-time", type=float, default=30.0)
+    ap.add_argument("--template", action="store_true", help="the template's deadbeat instead")
+    args = ap.parse_args(argv)
+    wrap = template_only if args.template else None
+    own = band(args.seeds, args.max_time, wrap)
+    print("band (y m, beta rad, speed m/s):", np.array2string(own, precision=5))
+    print("per seed: status, recovery_strides, the count against the band above")
+    for impulse in (5.0, 10.0, 20.0):
+        counts = []
+        for seed in range(args.seeds):
+            when = mid_stance_time(wrap, seed)
+            push = TorsoPush(impulse, when)
+            run = walk(None, seed=seed, max_time=when + 12.0, wrap=wrap, push=push)
+            mine = push_summary_of(vlo_states(run), push, band=own)["recovery_strides"]
+            counts.append((run.summary["status"], run.summary["push"]["recovery_strides"], mine))
+        print(f"{impulse:4.0f} N s: " + ", ".join(f"{s}:{c}/{m}" for s, c, m in counts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

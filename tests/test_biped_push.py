@@ -1,0 +1,94 @@
+"""The walking biped's push recovery: the stabiliser on its own VLO return map
+(:mod:`controllers.walker.stabiliser`, ``models/walk_return_map.json``) and the
+``recovery_strides`` that ``leg-sim walk --push`` reports."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from controllers.walker.stabiliser import InputProbe, Stabiliser, load_return_map
+from leg_sim.biped_push import TorsoPush
+from leg_sim.cli import main
+from leg_sim.commands.walk import walk
+from leg_sim.commands.walk_summary import RECOVERY_BAND, SETTLE_REFERENCE, push_summary_of
+
+
+def _vlo_rows(run) -> np.ndarray:
+    """(y m, beta rad, E J, alpha rad, E_goal J) at each of a walk's VLOs."""
+    recs = run.controller.planner.records
+    return np.array([(r.y, r.beta, r.energy, r.alpha, r.energy_goal) for r in recs])
+
+
+def test_the_stored_return_map_predicts_the_next_vlo_of_a_fresh_walk():
+    """A walk the map was not fitted to (noise and input draws of seed 20, the inputs
+    nudged by up to 0.01 rad and 2 J each stride as in the identification): the map's
+    next-VLO prediction misses the rollout by under a third of what the VLO itself
+    changes from stride to stride, in each of y, beta and E."""
+    rmap = load_return_map()
+
+    def probe(ctl):
+        ctl.planner.stabiliser = InputProbe(rmap.nominal, np.array([0.01, 2.0]), seed=20)
+        return ctl
+
+    rows = _vlo_rows(walk(None, seed=20, max_time=12.0, wrap=probe))[6:]
+    x, u = rows[:, :3], rows[:, 3:]
+    predicted = np.array([rmap.next_vlo(a, b) for a, b in zip(x[:-1], u[:-1], strict=True)])
+    miss = np.sqrt(np.mean((predicted - x[1:]) ** 2, axis=0))
+    change = np.sqrt(np.mean((x[1:] - x[:-1]) ** 2, axis=0))
+    assert len(x) > 15
+    assert np.all(miss < change / 3.0), (miss, change)
+    assert miss[1] < 0.012  # rad of beta: the template's fit missed by 0.02-0.03
+
+
+def test_the_stabiliser_contracts_the_identified_map():
+    """The biped walking at the fixed nominal inputs is only weakly stable (the stored
+    map's eigenvalues near 0.9); the LQR gain on it takes every closed-loop modulus
+    under 0.65, and its fixed point is where the stabilised walk settles."""
+    rmap = load_return_map()
+    open_loop = np.abs(np.linalg.eigvals(rmap.state_jacobian))
+    closed = Stabiliser(rmap).closed_loop_moduli()
+    assert open_loop.max() > 0.8 and closed.max() < 0.65
+    rows = _vlo_rows(walk(None, seed=3, max_time=12.0))[-8:, :3]
+    assert np.all(np.abs(rows.mean(axis=0) - rmap.fixed_point) < [0.001, 0.01, 0.5])
+
+
+def test_the_stored_stabiliser_is_only_for_the_gait_it_was_identified_for():
+    at_nominal = walk(None, speed=1.1, max_time=0.5).controller.planner
+    elsewhere = walk(None, speed=1.05, max_time=0.5).controller.planner
+    fixed = walk(None, max_time=0.5, gait_overrides={"deadbeat": False}).controller.planner
+    assert isinstance(at_nominal.stabiliser, Stabiliser)
+    assert elsewhere.stabiliser is None and fixed.stabiliser is None
+
+
+def test_an_unpushed_walk_stays_within_the_recovery_band():
+    """The band ``recovery_strides`` uses is the gait's own noise: an unpushed walk
+    (a seed the band was not measured on) keeps every VLO after the start within it of
+    the mean of the VLOs before."""
+    run = walk(None, seed=8, max_time=20.0)
+    recs = run.controller.planner.records
+    tpl = run.controller.planner.template
+    states = np.array([(r.y, r.beta, tpl.vlo_speed(r.energy, r.y)) for r in recs])
+    for k in range(8, len(states)):
+        ref = states[k - SETTLE_REFERENCE : k].mean(axis=0)
+        assert np.all(np.abs(states[k] - ref) <= RECOVERY_BAND), (k, states[k] - ref)
+
+
+def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
+    times = np.arange(20.0)
+    states = np.zeros((20, 3))
+    states[[10, 11, 13], 1] = 0.1  # beta knocked out of the band at VLOs 10, 11 and 13
+    out = push_summary_of((times, states), TorsoPush(20.0, 9.5), band=RECOVERY_BAND)
+    assert out["recovery_strides"] == 4  # VLOs 10-13, then in for good
+    assert "recovery_strides" not in push_summary_of((times, states), TorsoPush(20.0, 9.5))
+
+
+def test_a_20_n_s_push_at_mid_stance_is_walked_off(capsys):
+    """``leg-sim walk --push 20 --push-time 5``: the 0.1 s push spans the mid-stance VLO
+    at 5.06 s; the biped walks on and is back within its noise band after 13 strides
+    (measured; the walker template's deadbeat alone: not within the 12 s left)."""
+    rc = main(["walk", "--push", "20", "--push-time", "5", "--max-time", "17", "--json"])
+    s = json.loads(capsys.readouterr().out)
+    assert rc == 0 and s["status"] == "timeout"
+    assert s["push"]["recovery_strides"] is not None and s["push"]["recovery_strides"] <= 14
