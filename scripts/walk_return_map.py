@@ -20,7 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from controllers.walker.stabiliser import (
+    INPUT_COST,
+    INPUT_SCALE,
     RETURN_MAP_PATH,
+    STATE_SCALE,
     InputProbe,
     Stabiliser,
     fit_return_map,
@@ -80,6 +83,11 @@ def main(argv=None) -> int:
     stab = Stabiliser(rmap)
     rmap.about.update(
         open_loop_moduli=sorted(np.abs(np.linalg.eigvals(rmap.state_jacobian)).tolist())[::-1],
+        lqr_weights={
+            "state_scale": STATE_SCALE.tolist(),
+            "input_scale": INPUT_SCALE.tolist(),
+            "input_cost": INPUT_COST,
+        },
         lqr_gain=stab.gain.tolist(),
         closed_loop_moduli=stab.closed_loop_moduli().tolist(),
     )

@@ -50,6 +50,8 @@ def test_the_stabiliser_contracts_the_identified_map():
     open_loop = np.abs(np.linalg.eigvals(rmap.state_jacobian))
     closed = Stabiliser(rmap).closed_loop_moduli()
     assert open_loop.max() > 0.8 and closed.max() < 0.65
+    # the gain the file records is the one the stabiliser computes from its weights now
+    assert np.allclose(rmap.about["lqr_gain"], Stabiliser(rmap).gain, rtol=1e-9)
     rows = _vlo_rows(walk(None, seed=3, max_time=12.0))[-8:, :3]
     assert np.all(np.abs(rows.mean(axis=0) - rmap.fixed_point) < [0.001, 0.01, 0.5])
 
