@@ -69,7 +69,7 @@ class RunGait(WalkGait):
     apex_height: float = 1.0
     run_speed: float = 3.0
     apex_residual_gain: float = 0.1
-    alpha_step: float = 0.05
+    alpha_step: float = 0.10
     thrust_learn: float = 2.0
     swing_time: float = 0.60
     clearance: float = 0.25
@@ -82,6 +82,8 @@ class RunGait(WalkGait):
     thrust_ramp: float = 0.02
     pitch_kp: float = 1500.0
     pitch_kd: float = 150.0
+    brake_max: float = 2700.0
+    thrust_work: float = 0.07
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -91,3 +93,5 @@ class RunGait(WalkGait):
         check_real("alpha_step", self.alpha_step, lo=0.0, hi=0.5)
         check_real("thrust_learn", self.thrust_learn, lo=0.0, hi=1e3)
         check_real("energy_step", self.energy_step, lo=0.0, hi=1000.0)
+        check_real("brake_max", self.brake_max, lo=0.0, hi=1e5)
+        check_real("thrust_work", self.thrust_work, lo=0.0, hi=1.0)

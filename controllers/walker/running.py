@@ -185,11 +185,14 @@ class RunController(WalkController):
                 self._bias = min(max(self._bias + g.thrust_learn * deficit, 0.0), g.thrust_max)
         shift = min(max(self._miss, -MAX_AIM_SHIFT), MAX_AIM_SHIFT)
         aim = g.apex_height - shift
-        # Far from the target energy the stance adds (or takes) up to energy_step: the
-        # template is asked for the angle that reaches the aim with that energy.
-        change = min(max(self.target_energy - energy, -g.energy_step), g.energy_step)
+        # Far from the target energy the template is asked for the angle that reaches
+        # the aim with the energy the stance's thrust will add (or its brake take) beyond
+        # the losses its bias covers: thrust_work per newton, at most energy_step.
+        deficit = self.target_energy - energy
+        change = g.thrust_work * (self._thrust_for(energy) - self._bias)
+        change = min(max(change, -g.energy_step), g.energy_step)
         speed = None
-        if abs(change) >= LEARN_WITHIN:
+        if abs(deficit) >= LEARN_WITHIN:
             speed = math.sqrt(max(2.0 * (energy + change) / self.slip.mass
                                   - 2.0 * self.slip.gravity * aim, 0.0))  # fmt: skip
         r = running_deadbeat(self.slip, y, v, 0.0, aim, speed, dt_factor=TEMPLATE_DT_FACTOR)
@@ -203,13 +206,20 @@ class RunController(WalkController):
         self._apex_energy = energy
         self.apexes.append(ApexRecord(obs.time, y, v, energy, alpha, aim, predicted))
 
+    def _thrust_for(self, energy: float) -> float:
+        """The stance thrust (N) after an apex of ``energy`` (J): the bias plus
+        ``thrust_gain`` of the deficit, capped at ``thrust_max`` and, below, at 0 or (with
+        a ``brake_max``) at minus that: the nut retracting under the leg's load."""
+        g = self.gait
+        thrust = self._bias + g.thrust_gain * (self.target_energy - energy)
+        return min(max(thrust, -g.brake_max), g.thrust_max)
+
     def _stance(self, i: int, hip_torque: float, time: float) -> None:
         super()._stance(i, hip_torque, time)
         g = self.gait
         thrust = rate = 0.0
         if self._past_vlo[i]:
-            deficit = self.target_energy - self._apex_energy
-            thrust = min(max(self._bias + g.thrust_gain * deficit, 0.0), g.thrust_max)
+            thrust = self._thrust_for(self._apex_energy)
             ramp = (time - self._push_start[i]) / g.thrust_ramp
             rate = thrust / g.thrust_ramp if ramp < 1.0 else 0.0  # N/s
             thrust *= min(ramp, 1.0)
