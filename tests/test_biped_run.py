@@ -11,6 +11,7 @@ import pytest
 
 from controllers.walker.run_params import RunGait
 from leg_sim.biped_physics import biped_scene
+from leg_sim.biped_push import TorsoPush
 from leg_sim.cli import main
 from leg_sim.commands.walk_run import run_biped
 from leg_sim.validation import InputError
@@ -18,11 +19,31 @@ from leg_sim.walk_metrics import contact_intervals
 
 #: 14 s of running: about 30 steps (a step, stance and flight, takes about 0.46 s).
 RUN_TIME = 14.0
+#: The pushes come at the first mid-stance after this (s): the run has settled.
+PUSH_AFTER = 8.0
+#: How long (s) a pushed run goes on after its push: about 9 steps.
+AFTER_PUSH = 4.5
 
 
 @pytest.fixture(scope="module")
 def flat_run():
     return run_biped(None, speed=3.0, seed=0, max_time=RUN_TIME)
+
+
+def _stance_after(result, time: float) -> tuple[float, float]:
+    """(touchdown, liftoff) times (s) of the first stance that starts after ``time``."""
+    down = next(e.time for e in result.of_kind("touchdown") if e.time > time)
+    return down, next(e.time for e in result.of_kind("liftoff") if e.time > down)
+
+
+@pytest.fixture(scope="module")
+def mid_stance_pushes(flat_run):
+    """A forward 20 N s push starting at mid-stance (the unpushed run's, same seed up to
+    the push), seeds 0 and 1."""
+    down, up = _stance_after(flat_run.result, PUSH_AFTER)
+    push = TorsoPush(20.0, 0.5 * (down + up))
+    return {seed: run_biped(None, speed=3.0, seed=seed, max_time=push.time + AFTER_PUSH,
+                            push=push) for seed in (0, 1)}  # fmt: skip
 
 
 def test_the_biped_runs_30_strides_at_3_m_s_without_a_fall(flat_run):
@@ -93,3 +114,36 @@ def test_a_flight_start_refuses_feet_in_the_ground():
     physics = biped_scene()
     with pytest.raises(InputError, match="left foot"):
         physics.set_flight_state(height=0.8, hips=(0.0, 0.6))
+
+
+def test_a_20_n_s_push_at_mid_stance_is_recovered_within_4_strides(mid_stance_pushes):
+    """The push moves the next apex's speed well out of the band (measured +0.25 m/s);
+    the stance's brake sheds the extra energy and the apexes are back within 2 cm and
+    0.1 m/s of their pre-push mean within 4 strides (measured 2, seeds 0-3)."""
+    for seed, run in mid_stance_pushes.items():
+        s = run.summary
+        assert s["status"] == "timeout", (seed, s["message"])
+        push = s["push"]
+        after = [a for a in run.controller.apexes if a.time > push["time"]]
+        before = [a for a in run.controller.apexes if a.time <= push["time"]][-4:]
+        mean_speed = sum(a.speed for a in before) / len(before)
+        assert after[0].speed > mean_speed + 0.15, seed  # the push did throw it
+        assert push["recovery_strides"] is not None and push["recovery_strides"] <= 4, seed
+
+
+def test_a_pushed_run_holds_its_apex_height_while_the_brake_sheds_the_energy(
+    mid_stance_pushes,
+):
+    """The push's energy (over 40 J above the target at the next apex) goes into speed,
+    not height: the stance's brake takes it out over the next apexes as the deadbeat
+    planned, so every apex stays within 2 cm of the height before the push (without the
+    brake, the plan asking the stance for energy it could not take, they rose 4 cm), and
+    the excess is under 15 J three apexes on."""
+    run = mid_stance_pushes[0]
+    ctl, t = run.controller, run.summary["push"]["time"]
+    before = [a.height for a in ctl.apexes if a.time <= t][-4:]
+    after = [a for a in ctl.apexes if a.time > t]
+    assert after[0].energy - ctl.target_energy > 40.0
+    assert after[3].energy - ctl.target_energy < 15.0
+    reference = sum(before) / len(before)
+    assert max(abs(a.height - reference) for a in after) < 0.02

@@ -69,7 +69,8 @@ class RunGait(WalkGait):
     apex_height: float = 1.0
     run_speed: float = 3.0
     apex_residual_gain: float = 0.1
-    alpha_step: float = 0.10
+    alpha_step: float = 0.05
+    alpha_step_far: float = 0.10
     thrust_learn: float = 2.0
     swing_time: float = 0.60
     clearance: float = 0.25
@@ -91,6 +92,7 @@ class RunGait(WalkGait):
         check_real("run_speed", self.run_speed, lo=0.5, hi=6.0)
         check_real("apex_residual_gain", self.apex_residual_gain, lo=0.0, hi=1.0)
         check_real("alpha_step", self.alpha_step, lo=0.0, hi=0.5)
+        check_real("alpha_step_far", self.alpha_step_far, lo=0.0, hi=0.5)
         check_real("thrust_learn", self.thrust_learn, lo=0.0, hi=1e3)
         check_real("energy_step", self.energy_step, lo=0.0, hi=1000.0)
         check_real("brake_max", self.brake_max, lo=0.0, hi=1e5)

@@ -198,7 +198,9 @@ class RunController(WalkController):
         r = running_deadbeat(self.slip, y, v, 0.0, aim, speed, dt_factor=TEMPLATE_DT_FACTOR)
         alpha = self.alpha
         if math.isfinite(r.predicted_apex):
-            step = g.alpha_step if self._step_limited else math.inf
+            # A large energy error is a disturbance (a push): the angle may move further.
+            step = g.alpha_step if abs(deficit) < LEARN_WITHIN else g.alpha_step_far
+            step = step if self._step_limited else math.inf
             alpha = min(max(r.alpha, self.alpha - step), self.alpha + step)
         self._step_limited = True
         predicted = r.predicted_apex if alpha == r.alpha else math.nan

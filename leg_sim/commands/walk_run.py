@@ -8,8 +8,11 @@ walking VLO) plus the apexes' measures: ``apexes`` (count), ``apex_error_rms``
 ([m, m/s]: measured apex height and speed against the targets, after the first
 :data:`SETTLE_APEXES`), ``apex_prediction_rms`` (m: measured apex height against the
 template's prediction from the apex before), ``target_apex_height`` (m) and
-``target_speed`` (m/s). The run starts in flight at the target apex, the left leg held
-at the template's touchdown angle, the right leg just lifted off behind. SI units.
+``target_speed`` (m/s); with a push, the ``push`` block of ``leg-sim walk`` plus
+``recovery_strides`` (:func:`run_recovery_strides`: apexes until the run is back within
+:data:`RUN_SETTLE_TOLERANCE` of its apexes before the push; None: not recovered). The
+run starts in flight at the target apex, the left leg held at the template's touchdown
+angle, the right leg just lifted off behind. SI units.
 """
 
 from __future__ import annotations
@@ -28,6 +31,11 @@ from leg_sim.validation import check_int, check_real
 RUN_SPEED_RANGE = (2.5, 3.5)
 #: Apexes left out of the apex error (the start's settling).
 SETTLE_APEXES = 4
+#: What a pushed run must return to, per apex (height m, speed m/s): within these of its
+#: mean over the last :data:`RUN_SETTLE_REFERENCE` apexes before the push (about 2.5
+#: times the unpushed run's apex error rms at 3 m/s, 7.7 mm and 0.035 m/s).
+RUN_SETTLE_TOLERANCE = (0.02, 0.1)
+RUN_SETTLE_REFERENCE = 4
 
 
 def run_biped(
@@ -81,6 +89,7 @@ def run_biped(
     summary["estimator"] = bool(estimator)
     if push is not None:
         summary["push"] = push_summary_of(apex_states(ctl), push)
+        summary["push"]["recovery_strides"] = run_recovery_strides(ctl, push)
     return WalkRun(res, ctl, physics, summary, driver)
 
 
@@ -102,6 +111,23 @@ def apex_states(ctl) -> tuple[np.ndarray, np.ndarray]:
     times = np.array([a.time for a in ctl.apexes])
     states = np.array([(a.height, 0.0, a.speed) for a in ctl.apexes]).reshape(-1, 3)
     return times, states
+
+
+def run_recovery_strides(ctl, push) -> int | None:
+    """How many strides (apexes, one a step) a pushed run took to recover: the count of
+    apexes after the push's start before the first one from which every later apex has
+    its height and speed within :data:`RUN_SETTLE_TOLERANCE` of their mean over the
+    :data:`RUN_SETTLE_REFERENCE` apexes before the push (at least three such apexes end
+    the run; None: not recovered, or too few apexes before the push)."""
+    from leg_sim.walk_metrics import strides_to_settle
+
+    times = np.array([a.time for a in ctl.apexes])
+    states = np.array([(a.height, a.speed) for a in ctl.apexes]).reshape(-1, 2)
+    before = states[times <= push.time][-RUN_SETTLE_REFERENCE:]
+    if len(before) < RUN_SETTLE_REFERENCE:
+        return None
+    return strides_to_settle(times, states, push.time, before.mean(axis=0),
+                             np.array(RUN_SETTLE_TOLERANCE))  # fmt: skip
 
 
 def apex_errors(ctl, gait=None) -> tuple[list[float], float]:
