@@ -48,6 +48,10 @@ MAX_AIM_SHIFT = 0.05
 #: Within this (J) of the target energy the thrust's bias learns and the template is
 #: run without an energy input; further off, the plan includes the stance's energy step.
 LEARN_WITHIN = 30.0
+#: Apexes after one that was LEARN_WITHIN or more off before the thrust's bias learns again
+#: (3: a 20 N s push's brake transient at 3 m/s; with none the bias learned it and the
+#: run's speed sagged 0.1 m/s below its pre-push mean for 10 strides).
+LEARN_HOLD = 3
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,8 @@ class RunController(WalkController):
         self._miss = 0.0
         self._bias = gait.thrust_bias
         self._apex_energy = self.target_energy
+        #: Apexes since the last one at least LEARN_WITHIN off the target energy.
+        self._since_far = LEARN_HOLD + 1
         self._lift_rate = [0.0, 0.0]
         self._lift_knee = [0.0, 0.0]
         #: Whether the next apex's angle may move at most ``alpha_step`` from the last
@@ -181,7 +187,11 @@ class RunController(WalkController):
             miss = y - self.apexes[-1].predicted
             self._miss += g.apex_residual_gain * (miss - self._miss)
             deficit = self.target_energy - energy
-            if abs(deficit) < LEARN_WITHIN:
+            near = abs(deficit) < LEARN_WITHIN
+            # After a far apex (a push) the next ones' deficits are the gain's transient,
+            # not the bias's error: the bias learns again LEARN_HOLD apexes on.
+            self._since_far = self._since_far + 1 if near else 0
+            if near and self._since_far > LEARN_HOLD:
                 self._bias = min(max(self._bias + g.thrust_learn * deficit, 0.0), g.thrust_max)
         shift = min(max(self._miss, -MAX_AIM_SHIFT), MAX_AIM_SHIFT)
         aim = g.apex_height - shift
