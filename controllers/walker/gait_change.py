@@ -24,6 +24,20 @@ gaits meet, through the energy level and the touchdown policy.
   to keep 0.3-0.9 m g on the foot left the bounce at vz 0.7-1.2 m/s at the second VLO
   and the walk fell (or a rotor touched the ground) before 14 s in every case (seeds
   0-1).
+  Tried on top, with the running brake (flat, from 2.5 m/s asked at 4 s, seed 0), none
+  keeps the walk: slowing the run first (the running target lowered to 1.6-2.0 m/s for
+  2-4 apexes before the switch; the brake sheds the apex energy 1033 -> 944 -> 909 J
+  toward 1.5 m/s, 978 J after two toward 1.8) leaves the first walking VLOs' beta at
+  0.6-0.7, then -0.9 to -1.2 rad, and the walk falls 2.5-5 s after the switch with the
+  pull at 0, 0.5 or 1 times its gain; a lower running apex (0.90-0.95 m) falls sooner; a
+  damper-like retraction from each walking touchdown in single support (the nut ramped
+  to -(5-10 N/J) x the excess over 0.1-0.25 s) falls 2-4 s after. The run cannot be
+  slowed further first: at 2.0 and 2.2 m/s it falls within 3-6 s (its swing timing is
+  the 3 m/s one). What stays is the landing itself: out of a flight whose apex is near
+  1 m the first walking leg (69 deg) lands with the hip falling at about 1 m/s (5.6 cm
+  down to l0 sin 69 deg from a 0.99 m apex), its
+  stance throws it back up, and the walking deadbeat (gain 0.25 on a template whose
+  fixed point is only weakly stable) does not remove a vertical motion that size.
 * Walk to run (works only partly; see below): while a run is wanted the walking
   thrust's energy target is raised by :data:`BOOST_ENERGY` and its cap lifted to the
   running one, until a VLO reaches :data:`LAUNCH_SPEED`; there the stance leg pushes as

@@ -39,7 +39,22 @@ as the 20 ms kept here. ``thrust_max`` is the nut's travel (0.1 m) times k1 less
 margin; the runs' pushes stay under 350 N (12 mm of nut, 0.6 m/s on the 20 ms ramp, the
 screw's no-load speed 2.63 m/s; seed 0 at 2.5-3.5 m/s).
 
-Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J.
+The brake and a push (3 m/s, flat, 20 N s forward over 0.1 s). The thrust was floored at
+0 N, so an apex with too much energy could shed it only through the losses, while the
+deadbeat planned for the stance taking up to ``energy_step``: after a push the apexes rose
+(4 cm after a mid-stance push) and a push in late flight ended the run (at 5.0, 8.2 and
+8.68 s, seed 0: the angle pinned at ``alpha_step`` a stride, the apex climbing to 1.1-1.26
+m). Now the nut retracts under the stance load when the apex has too much energy (down to
+``-brake_max``: negative work, the leg giving on its way up), the deadbeat is asked for
+the energy the thrust will change (``thrust_work`` = 0.07 J/N beyond the bias, from the
+measured apex energy steps: 0.06 J/N pushing, 0.09 braking), and the angle may move
+``alpha_step_far`` a stride while the apex energy is 30 J or more off. A mid-stance push
+then recovers in 2 strides (seeds 0-3; 3 before) and pushes at 7 phases over a stride
+(flight and stance, seed 0) in 2-4, save one in late flight (8.65 s) that still falls;
+``alpha_step`` = 0.1 everywhere recovered that one too but lost 2.5 m/s on seed 3 (a rotor
+touched at 5.3 s).
+
+Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 """
 
 from __future__ import annotations
@@ -63,7 +78,10 @@ class RunGait(WalkGait):
     Energy: from the stance's mid-point (the sole under the hip) to liftoff the thrust
     pushes ``thrust_bias + thrust_gain (E* - E_apex)`` (N, capped at ``thrust_max``,
     ramped in over ``thrust_ramp``) with E = m g y + m v^2 / 2 at the apex; the bias
-    learns ``thrust_learn`` (N/J) of each apex's deficit.
+    learns ``thrust_learn`` (N/J) of each apex's deficit. Below, the thrust goes down to
+    ``-brake_max`` (N: the nut retracting under the load sheds energy); the deadbeat plans
+    with ``thrust_work`` (J/N) times the thrust beyond the bias as the stance's energy
+    change, and while an apex is 30 J or more off the angle may move ``alpha_step_far``.
     """
 
     apex_height: float = 1.0

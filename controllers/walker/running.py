@@ -31,7 +31,7 @@ torso state of the rollout's ``truth_noise`` sensing), as the walking controller
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from controllers.deadbeat.running import running_deadbeat
 from controllers.walker.controller import RATE_STEP, WalkController, _min_jerk
@@ -52,6 +52,9 @@ LEARN_WITHIN = 30.0
 #: (3: a 20 N s push's brake transient at 3 m/s; with none the bias learned it and the
 #: run's speed sagged 0.1 m/s below its pre-push mean for 10 strides).
 LEARN_HOLD = 3
+#: A change (m/s) of the forward speed in a flight's descent that has the touchdown angle
+#: planned again (only a push changes it in flight; 20 N s on the 80 kg biped: 0.25 m/s).
+REPLAN_SPEED = 0.08
 
 
 @dataclass(frozen=True)
@@ -87,6 +90,8 @@ class RunController(WalkController):
         self._apex_energy = self.target_energy
         #: Apexes since the last one at least LEARN_WITHIN off the target energy.
         self._since_far = LEARN_HOLD + 1
+        #: The apex speed (m/s) the touchdown angle was last planned for.
+        self._planned_speed = gait.run_speed
         self._lift_rate = [0.0, 0.0]
         self._lift_knee = [0.0, 0.0]
         #: Whether the next apex's angle may move at most ``alpha_step`` from the last
@@ -142,6 +147,8 @@ class RunController(WalkController):
         elif self._rising:
             self._rising = False
             self._apex(obs)
+        else:
+            self._replan_if_pushed(obs)
 
     def _lift(self, obs: BipedObservation, i: int) -> None:
         """Leg ``i`` leaves the ground: its swing path starts from its sole line's angle
@@ -193,6 +200,14 @@ class RunController(WalkController):
             self._since_far = self._since_far + 1 if near else 0
             if near and self._since_far > LEARN_HOLD:
                 self._bias = min(max(self._bias + g.thrust_learn * deficit, 0.0), g.thrust_max)
+        self._plan(obs.time, y, v, energy)
+
+    def _plan(self, time: float, y: float, v: float, energy: float, again: bool = False) -> None:
+        """Plan the touchdown angle from an apex at height ``y`` (m) and speed ``v``
+        (m/s) of ``energy`` (J); ``again``: a new plan for the flight the last apex began
+        (its record keeps the measured apex, with the new plan's angle and prediction)."""
+        g = self.gait
+        self._planned_speed = v
         shift = min(max(self._miss, -MAX_AIM_SHIFT), MAX_AIM_SHIFT)
         aim = g.apex_height - shift
         # Far from the target energy the template is asked for the angle that reaches
@@ -216,7 +231,22 @@ class RunController(WalkController):
         predicted = r.predicted_apex if alpha == r.alpha else math.nan
         self.alpha = alpha
         self._apex_energy = energy
-        self.apexes.append(ApexRecord(obs.time, y, v, energy, alpha, aim, predicted))
+        if again:
+            self.apexes[-1] = replace(self.apexes[-1], alpha=alpha, aim=aim, predicted=predicted)
+        else:
+            self.apexes.append(ApexRecord(time, y, v, energy, alpha, aim, predicted))
+
+    def _replan_if_pushed(self, obs: BipedObservation) -> None:
+        """In the flight's descent: if the forward speed moved :data:`REPLAN_SPEED` or more
+        from the one last planned for (nothing but a push changes it in flight), plan
+        again from the flight's ballistic apex (the height now plus vz^2 / 2g), so the
+        landing and the stance's thrust answer the push before the next apex."""
+        vx, vz = float(obs.body_vel[0]), float(obs.body_vel[1])
+        if not self.apexes or abs(vx - self._planned_speed) < REPLAN_SPEED:
+            return
+        y = float(obs.body_pos[1]) - self._ground(obs) + vz * vz / (2.0 * self.slip.gravity)
+        vx = max(vx, 0.0)
+        self._plan(obs.time, y, vx, self.slip.energy(y, vx), again=True)
 
     def _thrust_for(self, energy: float) -> float:
         """The stance thrust (N) after an apex of ``energy`` (J): the bias plus
