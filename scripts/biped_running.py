@@ -1,8 +1,8 @@
 """The biped's running on flat ground for a set of speeds and noise seeds, and its
 run-to-walk change: one Markdown table row per speed (runs without a fall, strides,
 mean speed, flight and double-support fractions, torso pitch rms, apex errors, cost of
-transport, peak hip and knee torques) and one per run-walk speed (on the ball-screw
-thrust the run-walk's walk falls about 2 s after the switch: its row shows 0/4); then one
+transport, peak hip and knee torques) and one per run-walk speed (from 2.5 m/s, the walk
+asked at 4 s: the walk after the run goes on to the end on seeds 0-3); then one
 row per speed of a 20 N s forward push at the first mid-stance after 8 s (runs without a
 fall, the strides each took to recover, ``recovery_strides``).
 

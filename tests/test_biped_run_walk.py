@@ -1,8 +1,10 @@
 """The biped runs and then changes to walking on command: at the first apex after the
 asked time the running controller hands the legs to the walking one, which takes over
-with the running energy and its thrust starts shedding it. (The walk after the change
-does not settle on the leg's ball-screw thrust: it falls about 2 s after the switch, see
-:mod:`controllers.walker.gait_change`; these tests cover the change itself.)"""
+with the running energy; the stance leg's screw gives way to the body's rise (a damper)
+until the energy is shed, and the walking deadbeat steers harder until the walk has
+settled. From 2.5 m/s asked at 4 s (seeds 0-3) and from 3 m/s (seeds 0-3) the walk goes
+on to the end (14 s); asked at 3 s, three of four seeds fall (the run is still settling
+from its start), at 5 s one of four."""
 
 from __future__ import annotations
 
@@ -22,14 +24,24 @@ from leg_sim.validation import InputError
 from leg_sim.walk_metrics import contact_intervals
 
 SWITCH = 4.0
-#: 1.3 s past the switch (the walk, seed 0, falls at 6.15 s).
-END = 5.5
+#: 6 s past the switch (with the pull it replaced, the walk fell 2.0-2.9 s after it).
+END = 10.0
+
+
+def _run_walk(run_speed: float, seed: int):
+    return change_gaits(None, run_speed=run_speed, schedule=((SWITCH, "walk"),),
+                        start="run", seed=seed, max_time=END)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def run_then_walk():
-    return change_gaits(None, run_speed=2.5, schedule=((SWITCH, "walk"),), start="run",
-                        max_time=END)  # fmt: skip
+    return _run_walk(2.5, 0)
+
+
+@pytest.fixture(scope="module")
+def more_run_walks():
+    """From 2.5 m/s on seed 1 and from 3 m/s on seed 0."""
+    return [_run_walk(2.5, 1), _run_walk(3.0, 0)]
 
 
 def _fractions(result, start: float, end: float) -> tuple[float, float]:
@@ -65,13 +77,32 @@ def test_running_before_the_switch(run_then_walk):
 
 def test_the_walk_takes_over_and_starts_shedding_the_running_energy(run_then_walk):
     """The walking planner's first VLO carries the running energy (over 1000 J in the
-    walker template's terms, against the walking 818 J); the thrust's pull from that
-    VLO on sheds some of it by the next (measured 1037 J, then 1007 J)."""
+    walker template's terms, against the walking 818 J); the screw giving way to the
+    body's rise sheds some of it by the next (measured 1037 J, then 968 J)."""
     ctl = run_then_walk.controller
     records = ctl.planner.records
     assert len(records) >= 2
     assert records[0].energy > 1000.0 > ctl.gaits["walk"].energy
     assert records[1].energy < records[0].energy - 15.0
+
+
+def test_after_the_run_the_biped_walks_on_without_a_fall(run_then_walk, more_run_walks):
+    """6 s past the switch the biped is still walking (seeds 0-1 from 2.5 m/s, seed 0
+    from 3 m/s): the running energy is shed to within 20 J of the walking energy within
+    8 VLOs (measured 5 from 2.5 m/s, 7 from 3 m/s) and stays there, and the last 2 s are
+    a walk, if not yet a settled one: double support over 0.2 of the stance time
+    (measured 0.30-0.53), flight under 0.15 of the time (0-0.12: beta still swings
+    +-0.4-0.5 rad at the VLOs, as after a 20 N s push on the walk)."""
+    for run in [run_then_walk, *more_run_walks]:
+        s, ctl = run.summary, run.controller
+        assert s["status"] == "timeout", s["message"]
+        walk_energy = ctl.gaits["walk"].energy
+        energies = [r.energy for r in ctl.planner.records]
+        assert len(energies) >= 8
+        settled = [abs(e - walk_energy) < 20.0 for e in energies]
+        assert any(settled[:8]) and all(settled[-3:]), energies
+        flight, double = _fractions(run.result, END - 2.0, END)
+        assert flight < 0.15 and double > 0.2, (flight, double)
 
 
 def test_run_walk_json_names_the_switch(capsys):

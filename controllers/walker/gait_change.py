@@ -4,40 +4,36 @@ gaits meet, through the energy level and the touchdown policy.
 
 * Run to walk, at the first apex after the change's time: the landing leg is aimed at
   the walking gait's nominal angle; from its touchdown on, the legs run the walking phase
-  machine and the walking deadbeat plans each touchdown. While the measured VLO energy is
-  above the walking energy the thrust pulls (``thrust_gain`` N/J of the excess, up to
-  ``thrust_max``) from the single-support VLO to liftoff, shedding the running energy in
-  a few steps. It does not work on the leg's series ball-screw thrust (the pull is
-  the nut held at -pull / k1 by its servo). Measured with the thrust an ideal force
-  source (flat, from 2.5 m/s): asked at 4 s (seeds 0-3) or 6 s (seed 0), the VLO
-  energy fell from about 1035 J to the walking 818 J within 5 VLOs and the walk settled
-  (no flight, double support 0.32, 1.13 m/s); asked at 3-5 s otherwise, or from 3 m/s,
-  a vertical bounce stayed that the walking deadbeat, outside its domain, did not
-  remove. On the screw (asked at 4 s, seeds 0-3) every walk falls 2.0-2.9 s after the
-  switch: the first walking VLO has 1035-1037 J and vz 0.1 m/s, but the pull, stepped
-  in at that VLO, drops the stance leg's force from about 1.9 kN to 0.2 kN within 50 ms,
-  the body leaves the ground before the other foot lands and that foot's landing
-  throws it up (vz 1.0-1.1 m/s at the next VLO, 990-1015 J; with the force source 0.88
-  m/s and 982 J); the energy is shed (about 920 J a VLO later) but the bounce grows and
-  the walk falls. Ramping the pull in (0.04-0.15 s, the nut's speed as its servo's
-  set-point), pulling on through double support, up to 1.8 times the pull, or capping it
-  to keep 0.3-0.9 m g on the foot left the bounce at vz 0.7-1.2 m/s at the second VLO
-  and the walk fell (or a rotor touched the ground) before 14 s in every case (seeds
-  0-1).
-  Tried on top, with the running brake (flat, from 2.5 m/s asked at 4 s, seed 0), none
-  keeps the walk: slowing the run first (the running target lowered to 1.6-2.0 m/s for
-  2-4 apexes before the switch; the brake sheds the apex energy 1033 -> 944 -> 909 J
-  toward 1.5 m/s, 978 J after two toward 1.8) leaves the first walking VLOs' beta at
-  0.6-0.7, then -0.9 to -1.2 rad, and the walk falls 2.5-5 s after the switch with the
-  pull at 0, 0.5 or 1 times its gain; a lower running apex (0.90-0.95 m) falls sooner; a
-  damper-like retraction from each walking touchdown in single support (the nut ramped
-  to -(5-10 N/J) x the excess over 0.1-0.25 s) falls 2-4 s after. The run cannot be
-  slowed further first: at 2.0 and 2.2 m/s it falls within 3-6 s (its swing timing is
-  the 3 m/s one). What stays is the landing itself: out of a flight whose apex is near
-  1 m the first walking leg (69 deg) lands with the hip falling at about 1 m/s (5.6 cm
-  down to l0 sin 69 deg from a 0.99 m apex), its
-  stance throws it back up, and the walking deadbeat (gain 0.25 on a template whose
-  fixed point is only weakly stable) does not remove a vertical motion that size.
+  machine and the walking deadbeat plans each touchdown, at :data:`TRANSITION_GAIN`
+  until :data:`SETTLE_VLOS` VLOs in a row are settled, then at the gait's own. The apex's
+  energy is the walk's excess until the first VLO measures one; while the excess is over
+  :data:`SHED_WITHIN` the stance leg's screw is a damper on the body's rise
+  (:class:`~controllers.walker.rise_damper.RiseDamper`, :data:`DAMPER_GAIN`).
+  Measured (flat; 14 s; seeds 0-3): from 2.5 m/s asked at 4 s the VLO energy falls 1037
+  -> 968 -> 889 -> 836 -> 820 J and every walk goes on to the end; at 5 s 4 of 4, at 3 s
+  1 of 4 (the run still settling from its start: its first walking stance sheds 170 J
+  and the energy undershoots to 795 J, where the walker's fixed point is unstable); from
+  3 m/s asked at 4 s 1140 J falls to 858 J in 5 VLOs and 4 of 4 go on (13 of 16 in all).
+  The walk is not a settled one within 6 s: beta swings +-0.3-0.5 rad at the VLOs (as
+  after a 20 N s push on the walk) with up to 0.12 flight. Damper gains of 1.0, 2.0, 3.0
+  kept 5, 8, 7 of those 12 from 2.5 m/s (1.5: 8) with the walking deadbeat at its own
+  0.25; with the deadbeat at 0.4, 0.5 or 0.75 for the whole walk 10 of 12 and at 1.0 8
+  (all at 1.5; back to 0.25 once settled, as here: 9 of 12, the gait's own 0.25 walks
+  best once settled, see :mod:`controllers.walker.params`). Limiting each stance's
+  damping to the excess (foot force x nut travel) kept 13 of 16 or fewer.
+  What it replaced: the thrust pulled (``thrust_gain`` N/J of the excess, the nut held
+  at -pull / k1) from the single-support VLO to liftoff; with the thrust an ideal force
+  source that settled from 2.5 m/s at 818 J, but on the screw (seeds 0-3, asked at 4 s)
+  every walk fell 2.0-2.9 s after the switch: the pull stepped in at the VLO dropped
+  the stance leg's force from about 1.9 kN to 0.2 kN within 50 ms, the body left the
+  ground before the other foot landed and that landing threw it up (vz 1.0-1.1 m/s at
+  the next VLO); ramping it in (0.04-0.15 s), pulling on through double support, up to
+  1.8 times the pull or capping it to keep 0.3-0.9 m g on the foot did not help.
+  Slowing the run first (its target lowered to 1.6-2.0 m/s for 2-4 apexes before the
+  switch; the running brake sheds 1033 -> 944 -> 909 J toward 1.5 m/s) left the first
+  walking VLOs' beta at 0.6-0.7, then -0.9 to -1.2 rad with the pull, and the walk fell
+  2.5-5 s after the switch; a lower running apex (0.90-0.95 m) fell sooner; the run
+  itself falls at 2.0 and 2.2 m/s within 3-6 s (its swing timing is the 3 m/s one).
 * Walk to run (works only partly; see below): while a run is wanted the walking
   thrust's energy target is raised by :data:`BOOST_ENERGY` and its cap lifted to the
   running one, until a VLO reaches :data:`LAUNCH_SPEED`; there the stance leg pushes as
@@ -67,6 +63,7 @@ from dataclasses import replace
 
 from controllers.walker.controller import WalkController, swing_fold
 from controllers.walker.params import WalkGait
+from controllers.walker.rise_damper import RiseDamper
 from controllers.walker.run_params import RunGait
 from controllers.walker.running import RunController
 from controllers.walker.vlo import VloPlanner
@@ -78,6 +75,15 @@ GAIT_NAMES = ("walk", "run")
 LAUNCH_SPEED = 1.35
 #: How much (J) the walking energy target is raised while a run is wanted.
 BOOST_ENERGY = 200.0
+#: After a run: the rise damper's gain (m/s of nut per m/s of rise), the VLO energy
+#: excess (J) above which it acts, the walking deadbeat's gain until the walk has
+#: settled, and what settled is (this many VLOs in a row with |beta| under SETTLE_BETA
+#: rad and the energy within SHED_WITHIN).
+DAMPER_GAIN = 1.5
+SHED_WITHIN = 20.0
+TRANSITION_GAIN = 0.5
+SETTLE_BETA = 0.1
+SETTLE_VLOS = 3
 
 
 class GaitChangeController(RunController):
@@ -108,6 +114,12 @@ class GaitChangeController(RunController):
         self.gait = self.gaits[start]
         self._swing_mode = [start, start]
         self._force = (0.0, 0.0)
+        self.damper = RiseDamper(DAMPER_GAIN)
+        #: The torso's vertical speed (m/s) and the control period (s) last seen.
+        self._rise, self._period, self._time = 0.0, 0.0, math.nan
+        #: VLOs in a row that were settled since the walk took over from a run (None:
+        #: not in that transition).
+        self._settled: int | None = None
         #: (time s, gait) of each switch made.
         self.switches: list[tuple[float, str]] = []
         if start == "walk":
@@ -136,8 +148,15 @@ class GaitChangeController(RunController):
     # -- dispatch to the gait in force ---------------------------------------------------
     def _advance_phases(self, obs: BipedObservation) -> None:
         self._force = (obs.force(0), obs.force(1))
+        self._rise = float(obs.body_vel[1])
+        self._period = 0.0 if math.isnan(self._time) else obs.time - self._time
+        self._time = obs.time
         if self.mode == "walk":
+            before = list(self.phases)
             WalkController._advance_phases(self, obs)
+            for i in (0, 1):
+                if self.phases[i] == "stance" and before[i] != "stance":
+                    self.damper.touchdown(i)
         else:
             RunController._advance_phases(self, obs)
 
@@ -164,17 +183,17 @@ class GaitChangeController(RunController):
             RunController._stance(self, i, hip_torque, time)
             return
         WalkController._stance(self, i, hip_torque, time)
-        g = self.gait
-        single = self.phases[1 - i] != "stance"
-        excess = self._vlo_energy - g.energy
-        if excess > 0.0 and self._past_vlo[i] and single:
-            # Walking again after a run: pull from the VLO to liftoff to shed the excess.
-            pull = min(g.thrust_gain * excess, g.thrust_max)
-            self._thrust_command(3 * i, -pull, 0.0)
+        if self._vlo_energy - self.gait.energy > SHED_WITHIN:
+            # Walking again after a run: the screw gives way to the body's rise.
+            nut, speed = self.damper.step(i, self._rise, self._period)
+            k1 = self.geometry.upper_stiffness
+            self._thrust_command(3 * i, nut * k1, speed * k1)
 
     # -- the switches --------------------------------------------------------------------
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
         WalkController._vlo(self, obs, i, y)
+        if self._settled is not None:
+            self._count_settled()
         if self._wanted(obs.time) != "run":
             return
         speed = self.planner.template.vlo_speed(self._vlo_energy, y)
@@ -190,6 +209,16 @@ class GaitChangeController(RunController):
         self._apex_energy = self.slip.energy(y, max(float(obs.body_vel[0]), 0.0))
         self._rising = False
 
+    def _count_settled(self) -> None:
+        """After a run: count the settled VLOs; once :data:`SETTLE_VLOS` in a row are,
+        the walking deadbeat goes back to its own gain."""
+        last = self.planner.records[-1]
+        settled = abs(last.beta) < SETTLE_BETA and abs(last.energy - self.gait.energy) < SHED_WITHIN
+        self._settled = self._settled + 1 if settled else 0
+        if self._settled >= SETTLE_VLOS:
+            self._settled = None
+            self.planner.gait = self.gaits["walk"]
+
     def _apex(self, obs: BipedObservation) -> None:
         if self._wanted(obs.time) == "walk":
             self._switch(obs.time, "walk")
@@ -197,5 +226,11 @@ class GaitChangeController(RunController):
             for j in (0, 1):
                 self._past_vlo[j] = False
                 self._push_start[j] = math.inf
+            # The running energy is the walk's excess from its first stance on, and the
+            # walking deadbeat steers harder until the walk has settled.
+            y = float(obs.body_pos[1]) - self._ground(obs)
+            self._vlo_energy = self.slip.energy(y, max(float(obs.body_vel[0]), 0.0))
+            self._settled = 0
+            self.planner.gait = replace(self.gaits["walk"], deadbeat_gain=TRANSITION_GAIN)
             return
         RunController._apex(self, obs)

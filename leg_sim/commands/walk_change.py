@@ -8,9 +8,11 @@ plus ``switches`` (list of [time s, gait]: when each change was made), ``schedul
 at a walking VLO as ``leg-sim walk`` does; starting in run, in flight at the running
 apex as ``leg-sim walk --gait run`` does. SI units.
 
-Known limit: on the leg's ball-screw thrust the walk after a run-to-walk change falls
-about 2 s after the switch (from 2.5 m/s asked at 4 s, seeds 0-3; the reasons measured
-in :mod:`controllers.walker.gait_change`); the change itself is made as described.
+Known limits (measured in :mod:`controllers.walker.gait_change`): the walk after a
+run-to-walk change goes on without a fall from 2.5 or 3 m/s asked at 4 s (seeds 0-3)
+and from 2.5 m/s at 5 s, but 3 of 4 seeds fall asked at 3 s, and within 6 s of the
+switch it is not yet a settled walk (beta +-0.3-0.5 rad); walk to run does not reach a
+running gait.
 """
 
 from __future__ import annotations
