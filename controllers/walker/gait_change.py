@@ -49,7 +49,13 @@ gaits meet, through the energy level and the touchdown policy.
   them, and the run falls 2.5-3.2 s after the launch. With ``swing_time`` 0.5 s,
   ``energy_step`` 30 J and ``alpha_step`` 0.1 rad it keeps going for 12 s, but as a
   mix of hops and steps (apexes 1.0-1.33 m at 1.3-2.8 m/s, pitch rms 0.21 rad), no
-  running gait.
+  running gait. With the running brake, replanning and the run-to-walk damper (seed 0,
+  run at 2.5 m/s asked at 3 s): launched at a VLO of 851 J, the first apex is 1.04 m at
+  1.03 m/s (the launch stance loses forward speed), the running deadbeat then plans
+  83-87 deg touchdowns (a hop in place) and a rotor touches the ground 2 s after the
+  launch; ramping the running target from the apex's speed up by 0.2 or 0.4 m/s an
+  apex, the run falls at the same time. A run needs the forward speed first, which the
+  walk's push-off does not give (see above).
 
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
 running one 0.6 s), so a leg in the air at a switch is not thrown to another path.
