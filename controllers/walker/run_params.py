@@ -48,11 +48,13 @@ m). Now the nut retracts under the stance load when the apex has too much energy
 ``-brake_max``: negative work, the leg giving on its way up), the deadbeat is asked for
 the energy the thrust will change (``thrust_work`` = 0.07 J/N beyond the bias, from the
 measured apex energy steps: 0.06 J/N pushing, 0.09 braking), and the angle may move
-``alpha_step_far`` a stride while the apex energy is 30 J or more off. A mid-stance push
-then recovers in 2 strides (seeds 0-3; 3 before) and pushes at 7 phases over a stride
-(flight and stance, seed 0) in 2-4, save one in late flight (8.65 s) that still falls;
-``alpha_step`` = 0.1 everywhere recovered that one too but lost 2.5 m/s on seed 3 (a rotor
-touched at 5.3 s).
+``alpha_step_far`` a stride while the apex energy is 30 J or more off (``alpha_step`` =
+0.1 everywhere lost 2.5 m/s on seed 3: a rotor touched at 5.3 s); a push in flight has
+the angle planned again in the descent (:class:`~controllers.walker.running.RunController`).
+A mid-stance push after 8 s then recovers in 2 strides (seeds 0-3; 3 before), pushes
+at 12 phases over a stride (8.20-8.73 s, flight and stance, seed 0) in 2-4 (those at
+8.20, 8.28 and 8.68 s fell before), backward ones (-20 N s) in 3; at 3.5 m/s in 2, at 2.5 m/s in 2-5
+(its apexes swing +-2 cm / 0.1 m/s unpushed, the band's own size).
 
 Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 """
