@@ -43,7 +43,7 @@ The brake and a push (3 m/s, flat, 20 N s forward over 0.1 s). The thrust was fl
 0 N, so an apex with too much energy could shed it only through the losses, while the
 deadbeat planned for the stance taking up to ``energy_step``: after a push the apexes rose
 (4 cm after a mid-stance push) and a push in late flight ended the run (at 5.0, 8.2 and
-8.68 s, seed 0: the angle pinned at ``alpha_step`` a stride, the apex climbing to 1.1-1.26
+8.68 s, seed 0: the angle pinned at ``alpha_step`` a stride, the apex climbing past 1.1
 m). Now the nut retracts under the stance load when the apex has too much energy (down to
 ``-brake_max``: negative work, the leg giving on its way up), the deadbeat is asked for
 the energy the thrust will change (``thrust_work`` = 0.07 J/N beyond the bias, from the
@@ -51,10 +51,11 @@ measured apex energy steps: 0.06 J/N pushing, 0.09 braking), and the angle may m
 ``alpha_step_far`` a stride while the apex energy is 30 J or more off (``alpha_step`` =
 0.1 everywhere lost 2.5 m/s on seed 3: a rotor touched at 5.3 s); a push in flight has
 the angle planned again in the descent (:class:`~controllers.walker.running.RunController`).
-A mid-stance push after 8 s then recovers in 2 strides (seeds 0-3; 3 before), pushes
-at 12 phases over a stride (8.20-8.73 s, flight and stance, seed 0) in 2-4 (those at
-8.20, 8.28 and 8.68 s fell before), backward ones (-20 N s) in 3; at 3.5 m/s in 2, at 2.5 m/s in 2-5
-(its apexes swing +-2 cm / 0.1 m/s unpushed, the band's own size).
+A mid-stance push after 8 s then recovers in 2 strides at 3 and 3.5 m/s (seeds 0-3; 3
+before, seeds 0-1), pushes at 12 phases over a stride (8.20-8.73 s, flight and stance,
+seed 0) in 2-4 (those at 8.20, 8.28 and 8.68 s fell before), backward ones (-20 N s) in
+3; at 2.5 m/s a mid-stance push takes 2, 5, 5 and 7 strides (seeds 0-3): unpushed, its
+apex speed swings 0.107 m/s rms, the recovery band's own size.
 
 Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 """
