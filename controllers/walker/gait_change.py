@@ -50,12 +50,16 @@ gaits meet, through the energy level and the touchdown policy.
   ``energy_step`` 30 J and ``alpha_step`` 0.1 rad it keeps going for 12 s, but as a
   mix of hops and steps (apexes 1.0-1.33 m at 1.3-2.8 m/s, pitch rms 0.21 rad), no
   running gait. With the running brake, replanning and the run-to-walk damper (seed 0,
-  run at 2.5 m/s asked at 3 s): launched at a VLO of 851 J, the first apex is 1.04 m at
-  1.03 m/s (the launch stance loses forward speed), the running deadbeat then plans
-  83-87 deg touchdowns (a hop in place) and a rotor touches the ground 2 s after the
-  launch; ramping the running target from the apex's speed up by 0.2 or 0.4 m/s an
-  apex, the run falls at the same time. A run needs the forward speed first, which the
-  walk's push-off does not give (see above).
+  run at 2.5 m/s asked at 3 s): the launch stance (from a VLO of 851 J) adds 0.2 m/s
+  (1.46 to 1.67) but no flight; the walking swing leg lands at its 69 deg ahead of the
+  body falling at 0.7 m/s, and that stance brakes it to 1.07 m/s while its push throws
+  it up (vz 1.08 m/s): the first apex is 1.04 m at 1.03 m/s, the running deadbeat plans
+  83-87 deg (a hop in place) and a rotor touches the ground 2 s after the launch.
+  Ramping the running target up from the apex's speed (0.2 or 0.4 m/s an apex) falls at
+  the same time; landing that leg at 72-81 deg keeps 1.3-1.8 m/s at the first apex but
+  the run falls 0.8-2.5 s after the launch. The gap is the speeds between the walk's top
+  (about 1.5 m/s) and the slowest run the running controller holds (2.5 m/s; at 2.0 m/s
+  it falls within 2-3 s with ``swing_time`` 0.45, 0.5 or 0.7 s as with 0.6).
 
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
 running one 0.6 s), so a leg in the air at a switch is not thrown to another path.
