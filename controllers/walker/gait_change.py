@@ -59,7 +59,7 @@ gaits meet, through the energy level and the touchdown policy.
   the same time; landing that leg at 72-81 deg keeps 1.3-1.8 m/s at the first apex but
   the run falls 0.8-2.5 s after the launch. The gap is the speeds between the walk's top
   (about 1.5 m/s) and the slowest run the running controller holds (2.5 m/s; at 2.0 m/s
-  it falls within 2-3 s with ``swing_time`` 0.45, 0.5 or 0.7 s as with 0.6).
+  it falls within 1.4-3.2 s with ``swing_time`` 0.45, 0.5 or 0.7 s, 6.1 s with 0.6).
 
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
 running one 0.6 s), so a leg in the air at a switch is not thrown to another path.
