@@ -23,6 +23,11 @@ touchdown angle of the landing leg comes from
 mass, series stiffness, rest length) for the target apex height less the template's
 learned miss, from the measured apex height and speed; the record of each apex
 (:attr:`RunController.apexes`) keeps what the template predicted for the next one.
+An apex with too much energy (a push) has the stance's nut retract under the load
+instead (a brake: negative work), the template is asked for the energy that thrust or
+brake will change, and a push in flight (the forward speed changing in the descent) has
+the angle planned again from the flight's ballistic apex (see
+:mod:`controllers.walker.run_params`, "The brake and a push").
 
 The controller reads only what the biped senses (joint encoders, foot forces, the
 torso state of the rollout's ``truth_noise`` sensing), as the walking controller does.
