@@ -134,8 +134,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="course TOML file or built-in name (see `leg-sim courses`; "
                         f"default: {DEFAULT_COURSE})")  # fmt: skip
     parser.add_argument("--gait", default="walk",
-                        help=f"gait: {', '.join(GAITS)} (run-walk: the walk after the "
-                        "switch falls about 2 s on; see controllers.walker.gait_change)"
+                        help=f"gait: {', '.join(GAITS)} (run-walk: the run, then the walk "
+                        "from the first apex after --switch-time; see "
+                        "controllers.walker.gait_change)"
                         )  # fmt: skip
     parser.add_argument("--speed", type=real, default=None,
                         help=f"walking speed at VLO, m/s, in [{SPEED_RANGE[0]:g}, "
