@@ -39,7 +39,25 @@ as the 20 ms kept here. ``thrust_max`` is the nut's travel (0.1 m) times k1 less
 margin; the runs' pushes stay under 350 N (12 mm of nut, 0.6 m/s on the 20 ms ramp, the
 screw's no-load speed 2.63 m/s; seed 0 at 2.5-3.5 m/s).
 
-Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J.
+The brake and a push (3 m/s, flat, 20 N s forward over 0.1 s). The thrust was floored at
+0 N, so an apex with too much energy could shed it only through the losses, while the
+deadbeat planned for the stance taking up to ``energy_step``: after a push the apexes rose
+(4 cm after a mid-stance push) and a push in late flight ended the run (at 5.0, 8.2 and
+8.68 s, seed 0: the angle pinned at ``alpha_step`` a stride, the apex climbing past 1.1
+m). Now the nut retracts under the stance load when the apex has too much energy (down to
+``-brake_max``: negative work, the leg giving on its way up), the deadbeat is asked for
+the energy the thrust will change (``thrust_work`` = 0.07 J/N beyond the bias, from the
+measured apex energy steps: 0.06 J/N pushing, 0.09 braking), and the angle may move
+``alpha_step_far`` a stride while the apex energy is 30 J or more off (``alpha_step`` =
+0.1 everywhere lost 2.5 m/s on seed 3: a rotor touched at 5.3 s); a push in flight has
+the angle planned again in the descent (:class:`~controllers.walker.running.RunController`).
+A mid-stance push after 8 s then recovers in 2 strides at 3 and 3.5 m/s (seeds 0-3; 3
+before, seeds 0-1), pushes at 12 phases over a stride (8.20-8.73 s, flight and stance,
+seed 0) in 2-4 (those at 8.20, 8.28 and 8.68 s fell before), backward ones (-20 N s) in
+3; at 2.5 m/s a mid-stance push takes 2, 5, 5 and 7 strides (seeds 0-3): unpushed, its
+apex speed swings 0.107 m/s rms, the recovery band's own size.
+
+Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 """
 
 from __future__ import annotations
@@ -63,13 +81,17 @@ class RunGait(WalkGait):
     Energy: from the stance's mid-point (the sole under the hip) to liftoff the thrust
     pushes ``thrust_bias + thrust_gain (E* - E_apex)`` (N, capped at ``thrust_max``,
     ramped in over ``thrust_ramp``) with E = m g y + m v^2 / 2 at the apex; the bias
-    learns ``thrust_learn`` (N/J) of each apex's deficit.
+    learns ``thrust_learn`` (N/J) of each apex's deficit. Below, the thrust goes down to
+    ``-brake_max`` (N: the nut retracting under the load sheds energy); the deadbeat plans
+    with ``thrust_work`` (J/N) times the thrust beyond the bias as the stance's energy
+    change, and while an apex is 30 J or more off the angle may move ``alpha_step_far``.
     """
 
     apex_height: float = 1.0
     run_speed: float = 3.0
     apex_residual_gain: float = 0.1
     alpha_step: float = 0.05
+    alpha_step_far: float = 0.10
     thrust_learn: float = 2.0
     swing_time: float = 0.60
     clearance: float = 0.25
@@ -82,6 +104,8 @@ class RunGait(WalkGait):
     thrust_ramp: float = 0.02
     pitch_kp: float = 1500.0
     pitch_kd: float = 150.0
+    brake_max: float = 2700.0
+    thrust_work: float = 0.07
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -89,5 +113,8 @@ class RunGait(WalkGait):
         check_real("run_speed", self.run_speed, lo=0.5, hi=6.0)
         check_real("apex_residual_gain", self.apex_residual_gain, lo=0.0, hi=1.0)
         check_real("alpha_step", self.alpha_step, lo=0.0, hi=0.5)
+        check_real("alpha_step_far", self.alpha_step_far, lo=0.0, hi=0.5)
         check_real("thrust_learn", self.thrust_learn, lo=0.0, hi=1e3)
         check_real("energy_step", self.energy_step, lo=0.0, hi=1000.0)
+        check_real("brake_max", self.brake_max, lo=0.0, hi=1e5)
+        check_real("thrust_work", self.thrust_work, lo=0.0, hi=1.0)

@@ -23,6 +23,11 @@ touchdown angle of the landing leg comes from
 mass, series stiffness, rest length) for the target apex height less the template's
 learned miss, from the measured apex height and speed; the record of each apex
 (:attr:`RunController.apexes`) keeps what the template predicted for the next one.
+An apex with too much energy (a push) has the stance's nut retract under the load
+instead (a brake: negative work), the template is asked for the energy that thrust or
+brake will change, and a push in flight (the forward speed changing in the descent) has
+the angle planned again from the flight's ballistic apex (see
+:mod:`controllers.walker.run_params`, "The brake and a push").
 
 The controller reads only what the biped senses (joint encoders, foot forces, the
 torso state of the rollout's ``truth_noise`` sensing), as the walking controller does.
@@ -31,7 +36,7 @@ torso state of the rollout's ``truth_noise`` sensing), as the walking controller
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from controllers.deadbeat.running import running_deadbeat
 from controllers.walker.controller import RATE_STEP, WalkController, _min_jerk
@@ -48,6 +53,13 @@ MAX_AIM_SHIFT = 0.05
 #: Within this (J) of the target energy the thrust's bias learns and the template is
 #: run without an energy input; further off, the plan includes the stance's energy step.
 LEARN_WITHIN = 30.0
+#: Apexes after one that was LEARN_WITHIN or more off before the thrust's bias learns again
+#: (3: a 20 N s push's brake transient at 3 m/s; with none the bias learned it and the
+#: run's speed sagged 0.1 m/s below its pre-push mean for 10 strides).
+LEARN_HOLD = 3
+#: A change (m/s) of the forward speed in a flight's descent that has the touchdown angle
+#: planned again (only a push changes it in flight; 20 N s on the 80 kg biped: 0.25 m/s).
+REPLAN_SPEED = 0.08
 
 
 @dataclass(frozen=True)
@@ -81,6 +93,10 @@ class RunController(WalkController):
         self._miss = 0.0
         self._bias = gait.thrust_bias
         self._apex_energy = self.target_energy
+        #: Apexes since the last one at least LEARN_WITHIN off the target energy.
+        self._since_far = LEARN_HOLD + 1
+        #: The apex speed (m/s) the touchdown angle was last planned for.
+        self._planned_speed = gait.run_speed
         self._lift_rate = [0.0, 0.0]
         self._lift_knee = [0.0, 0.0]
         #: Whether the next apex's angle may move at most ``alpha_step`` from the last
@@ -136,6 +152,8 @@ class RunController(WalkController):
         elif self._rising:
             self._rising = False
             self._apex(obs)
+        else:
+            self._replan_if_pushed(obs)
 
     def _lift(self, obs: BipedObservation, i: int) -> None:
         """Leg ``i`` leaves the ground: its swing path starts from its sole line's angle
@@ -181,35 +199,74 @@ class RunController(WalkController):
             miss = y - self.apexes[-1].predicted
             self._miss += g.apex_residual_gain * (miss - self._miss)
             deficit = self.target_energy - energy
-            if abs(deficit) < LEARN_WITHIN:
+            near = abs(deficit) < LEARN_WITHIN
+            # After a far apex (a push) the next ones' deficits are the gain's transient,
+            # not the bias's error: the bias learns again LEARN_HOLD apexes on.
+            self._since_far = self._since_far + 1 if near else 0
+            if near and self._since_far > LEARN_HOLD:
                 self._bias = min(max(self._bias + g.thrust_learn * deficit, 0.0), g.thrust_max)
+        self._plan(obs.time, y, v, energy)
+
+    def _plan(self, time: float, y: float, v: float, energy: float, again: bool = False) -> None:
+        """Plan the touchdown angle from an apex at height ``y`` (m) and speed ``v``
+        (m/s) of ``energy`` (J); ``again``: a new plan for the flight the last apex began
+        (its record keeps the measured apex, with the new plan's angle and prediction)."""
+        g = self.gait
+        self._planned_speed = v
         shift = min(max(self._miss, -MAX_AIM_SHIFT), MAX_AIM_SHIFT)
         aim = g.apex_height - shift
-        # Far from the target energy the stance adds (or takes) up to energy_step: the
-        # template is asked for the angle that reaches the aim with that energy.
-        change = min(max(self.target_energy - energy, -g.energy_step), g.energy_step)
+        # Far from the target energy the template is asked for the angle that reaches
+        # the aim with the energy the stance's thrust will add (or its brake take) beyond
+        # the losses its bias covers: thrust_work per newton, at most energy_step.
+        deficit = self.target_energy - energy
+        change = g.thrust_work * (self._thrust_for(energy) - self._bias)
+        change = min(max(change, -g.energy_step), g.energy_step)
         speed = None
-        if abs(change) >= LEARN_WITHIN:
+        if abs(deficit) >= LEARN_WITHIN:
             speed = math.sqrt(max(2.0 * (energy + change) / self.slip.mass
                                   - 2.0 * self.slip.gravity * aim, 0.0))  # fmt: skip
         r = running_deadbeat(self.slip, y, v, 0.0, aim, speed, dt_factor=TEMPLATE_DT_FACTOR)
         alpha = self.alpha
         if math.isfinite(r.predicted_apex):
-            step = g.alpha_step if self._step_limited else math.inf
+            # A large energy error is a disturbance (a push): the angle may move further.
+            step = g.alpha_step if abs(deficit) < LEARN_WITHIN else g.alpha_step_far
+            step = step if self._step_limited else math.inf
             alpha = min(max(r.alpha, self.alpha - step), self.alpha + step)
         self._step_limited = True
         predicted = r.predicted_apex if alpha == r.alpha else math.nan
         self.alpha = alpha
         self._apex_energy = energy
-        self.apexes.append(ApexRecord(obs.time, y, v, energy, alpha, aim, predicted))
+        if again:
+            self.apexes[-1] = replace(self.apexes[-1], alpha=alpha, aim=aim, predicted=predicted)
+        else:
+            self.apexes.append(ApexRecord(time, y, v, energy, alpha, aim, predicted))
+
+    def _replan_if_pushed(self, obs: BipedObservation) -> None:
+        """In the flight's descent: if the forward speed moved :data:`REPLAN_SPEED` or more
+        from the one last planned for (nothing but a push changes it in flight), plan
+        again from the flight's ballistic apex (the height now plus vz^2 / 2g), so the
+        landing and the stance's thrust answer the push before the next apex."""
+        vx, vz = float(obs.body_vel[0]), float(obs.body_vel[1])
+        if not self.apexes or abs(vx - self._planned_speed) < REPLAN_SPEED:
+            return
+        y = float(obs.body_pos[1]) - self._ground(obs) + vz * vz / (2.0 * self.slip.gravity)
+        vx = max(vx, 0.0)
+        self._plan(obs.time, y, vx, self.slip.energy(y, vx), again=True)
+
+    def _thrust_for(self, energy: float) -> float:
+        """The stance thrust (N) after an apex of ``energy`` (J): the bias plus
+        ``thrust_gain`` of the deficit, capped at ``thrust_max`` and, below, at 0 or (with
+        a ``brake_max``) at minus that: the nut retracting under the leg's load."""
+        g = self.gait
+        thrust = self._bias + g.thrust_gain * (self.target_energy - energy)
+        return min(max(thrust, -g.brake_max), g.thrust_max)
 
     def _stance(self, i: int, hip_torque: float, time: float) -> None:
         super()._stance(i, hip_torque, time)
         g = self.gait
         thrust = rate = 0.0
         if self._past_vlo[i]:
-            deficit = self.target_energy - self._apex_energy
-            thrust = min(max(self._bias + g.thrust_gain * deficit, 0.0), g.thrust_max)
+            thrust = self._thrust_for(self._apex_energy)
             ramp = (time - self._push_start[i]) / g.thrust_ramp
             rate = thrust / g.thrust_ramp if ramp < 1.0 else 0.0  # N/s
             thrust *= min(ramp, 1.0)
