@@ -76,6 +76,7 @@ from controllers.walker.params import WalkGait
 from controllers.walker.rise_damper import RiseDamper
 from controllers.walker.run_params import RunGait
 from controllers.walker.running import RunController
+from controllers.walker.stabiliser import stored_stabiliser
 from controllers.walker.vlo import VloPlanner
 from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.validation import InputError
@@ -228,6 +229,7 @@ class GaitChangeController(RunController):
         if self._settled >= SETTLE_VLOS:
             self._settled = None
             self.planner.gait = self.gaits["walk"]
+            self.planner.stabiliser = stored_stabiliser(self.gaits["walk"])
 
     def _apex(self, obs: BipedObservation) -> None:
         if self._wanted(obs.time) == "walk":
@@ -242,5 +244,8 @@ class GaitChangeController(RunController):
             self._vlo_energy = self.slip.energy(y, max(float(obs.body_vel[0]), 0.0))
             self._settled = 0
             self.planner.gait = replace(self.gaits["walk"], deadbeat_gain=TRANSITION_GAIN)
+            # The return map's stabiliser is linear about the settled walk; a walk
+            # still shedding a run's energy is far outside it: the template steers.
+            self.planner.stabiliser = None
             return
         RunController._apex(self, obs)
