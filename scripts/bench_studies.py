@@ -1,22 +1,28 @@
-"""Benchmark: the robustness study's throughput on each executor backend.
+"""Benchmark: the robustness study's throughput on each executor backend, interleaved.
 
 Rollouts per second of the same small robustness study (random staircases and rough
-grounds, full courses) in this process (1 worker), on a 2-process pool, and on a
-2-worker ``dask.distributed.LocalCluster``, in the same run; prints the ratios
-2 workers / 1 worker (target >= 1.8) and Dask / pool (target >= 0.9: Dask overhead
-under 10 %). Each backend first warms its workers (one rollout each: imports, numba cache,
-calibration load), which the timing excludes; the start-up is reported apart,
-and so is the time a bare 2-process pool takes to start and run a no-op (what a
-process backend would add to a 0.3 s numba kernel such as the walking grid's).
-Wall time; on a machine shared with other work the ratios read low.
+grounds, full courses) in this process (1 worker), on a 2-process pool, on a 2-worker
+``dask.distributed.LocalCluster`` set up for rollouts (:func:`leg_sim.studies.executor.
+local_cluster`, the profiler paused) and, as the baseline of that set-up, on a plain
+``LocalCluster`` with its profiler running. Every round runs them all in turn (serial,
+pool, tuned Dask, plain Dask), so that load from other work on a shared machine falls on
+each alike; the ratios 2 workers / 1 worker (target >= 1.8) and Dask / pool (target >=
+0.9: overhead under 10 %) are taken within each round and reported as median, min and
+max over ``--repeats`` rounds. The pool is started and warmed once; a cluster is started,
+warmed (one rollout on every worker: imports, numba cache, calibration load; excluded
+from the timing) and closed in each round, so that no idle cluster runs beside the other
+backends. The time a bare 2-process pool takes to start and run a no-op is reported
+apart (what a process backend would add to a 0.3 s numba kernel such as the walking
+grid's). Wall time.
 
-Usage: ``python scripts/bench_studies.py [--trials 24] [--chunk-size 4]``.
+Usage: ``python scripts/bench_studies.py [--trials 24] [--chunk-size 4] [--repeats 3]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -87,62 +93,109 @@ def pool_startup_seconds(workers: int = 2) -> float:
     return seconds
 
 
+def _dask_rows(spec, warm, tuned: bool) -> dict:
+    """A fresh 2-worker cluster (tuned or plain), warmed, timed on ``spec``, closed."""
+    import distributed
+
+    from leg_sim.studies.executor import DaskBackend, local_cluster
+
+    cluster = (
+        local_cluster(2)
+        if tuned
+        else distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    )
+    try:
+        with distributed.Client(cluster) as client:
+            backend = DaskBackend(client=client, pause_profiler=tuned)
+            try:
+                row = _timed(backend, spec, warm)
+            finally:
+                backend.close()
+    finally:
+        cluster.close()
+    row["backend"] = "dask" if tuned else "dask-plain"
+    return row
+
+
+def _spread(values: list[float]) -> dict:
+    return {"median": statistics.median(values), "min": min(values), "max": max(values)}
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=24, help="trials per course kind")
     ap.add_argument("--chunk-size", type=int, default=4, help="trials per chunk")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved rounds")
     args = ap.parse_args(argv)
 
-    import distributed
-
-    from leg_sim.studies.executor import DaskBackend, ProcessPoolBackend, SerialBackend
+    from leg_sim.studies.executor import ProcessPoolBackend, SerialBackend
 
     spec = _spec(args.trials, args.chunk_size, seed=0)
     warm = _spec(2, 1, seed=99)  # four short chunks, so that both workers get some
-    rows = [_timed(SerialBackend(), spec, warm)]
     pool = ProcessPoolBackend(2)
+    rounds = []
     try:
-        rows.append(_timed(pool, spec, warm))
+        for r in range(args.repeats):
+            rows = [_timed(SerialBackend(), spec, warm), _timed(pool, spec, warm)]
+            rows += [_dask_rows(spec, warm, tuned=True), _dask_rows(spec, warm, tuned=False)]
+            for row in rows:
+                print(
+                    f"round {r} {row['backend']:12s} {row['workers']} workers: "
+                    f"{row['rollouts']} rollouts in {row['seconds']:6.2f} s = "
+                    f"{row['rollouts_per_second']:5.2f} rollouts/s (warm-up "
+                    f"{row['warmup_seconds']:.2f} s)",
+                    flush=True,
+                )
+            rounds.append({row["backend"]: row for row in rows})
+            rounds[-1]["load_average_1min"] = os.getloadavg()[0]
     finally:
         pool.close()
-    with (
-        distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        distributed.Client(cluster) as client,
-    ):
-        rows.append(_timed(DaskBackend(client=client), spec, warm))
-    same = all(r["results"] == rows[0]["results"] for r in rows)
-    for r in rows:
-        r.pop("results")
-        print(
-            f"{r['backend']:12s} {r['workers']} workers: {r['rollouts']} rollouts in "
-            f"{r['seconds']:6.2f} s = {r['rollouts_per_second']:5.2f} rollouts/s "
-            f"(warm-up {r['warmup_seconds']:.2f} s)"
-            + (
-                f", {r['cpu_seconds_per_rollout_here']:.3f} CPU s a rollout"
-                if r["workers"] == 1
-                else ""
-            )
+    reference = rounds[0]["serial"]["results"]
+    same = all(
+        row["results"] == reference
+        for rnd in rounds
+        for row in rnd.values()
+        if isinstance(row, dict)
+    )
+    for rnd in rounds:
+        for row in rnd.values():
+            if isinstance(row, dict):
+                row.pop("results")
+
+    def ratio(a: str, b: str) -> dict:
+        return _spread(
+            [rnd[a]["rollouts_per_second"] / rnd[b]["rollouts_per_second"] for rnd in rounds]
         )
-    one, two, dask = (r["rollouts_per_second"] for r in rows)
+
     startup = pool_startup_seconds()
     out = {
         "chunk_size": args.chunk_size,
         "rollouts": len(spec.tasks),
-        "rows": rows,
-        "pool2_over_serial": two / one,
-        "dask2_over_pool2": dask / two,
+        "repeats": args.repeats,
+        "rounds": rounds,
+        "pool2_over_serial": ratio("process-pool", "serial"),
+        "dask2_over_pool2": ratio("dask", "process-pool"),
+        "plain_dask2_over_pool2": ratio("dask-plain", "process-pool"),
         "identical_results": same,
         "pool_startup_seconds": startup,
         "cpu_count": os.cpu_count(),
-        "load_average_1min": os.getloadavg()[0],
+        "load_average_1min": [rnd["load_average_1min"] for rnd in rounds],
     }
+
+    def text(name: str) -> str:
+        s = out[name]
+        return f"{s['median']:.2f} ({s['min']:.2f}-{s['max']:.2f})"
+
     print(
-        f"2 workers / 1 worker: {out['pool2_over_serial']:.2f} (target >= 1.8); Dask / pool: "
-        f"{out['dask2_over_pool2']:.2f} (target >= 0.9); chunk size {args.chunk_size}; "
-        f"identical results: {same}; bare 2-process pool start + no-op {startup:.2f} s; "
-        f"load average {out['load_average_1min']:.1f} on {out['cpu_count']} cores"
+        f"over {args.repeats} rounds, median (min-max): 2 workers / 1 worker "
+        f"{text('pool2_over_serial')} (target >= 1.8); Dask / pool {text('dask2_over_pool2')} "
+        f"(target >= 0.9), a plain LocalCluster {text('plain_dask2_over_pool2')}; chunk size "
+        f"{args.chunk_size}; identical results: {same}; bare 2-process pool start + no-op "
+        f"{startup:.2f} s; load average "
+        + ", ".join(f"{x:.1f}" for x in out["load_average_1min"])
+        + f" on {out['cpu_count']} cores"
     )
     return out
 

@@ -1,6 +1,7 @@
 """``leg-sim study``: the jointed leg's studies through the executor, small and short.
 
-The same study on a Dask LocalCluster and on the process pool, bit for bit; a study
+The same study on a Dask LocalCluster (set up for rollouts) and on the process pool, bit
+for bit; a study
 SIGKILLed half way and resumed equals an uninterrupted one; resume of a finished study
 does nothing; changed inputs are refused; the basin's scoring and the parameter study's
 designs do what they say.
@@ -18,13 +19,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from leg_sim.cli import main
 from leg_sim.commands.studies import basin, parameters, robustness
 from leg_sim.commands.studies.basin_grid import hops_to_return
 from leg_sim.commands.study import run_named
-from leg_sim.studies.executor import ProcessPoolBackend
+from leg_sim.studies.executor import ProcessPoolBackend, local_cluster
 from leg_sim.studies.leg_design import LegDesign, series_split
 from leg_sim.studies.runner import run_study
 
@@ -72,11 +74,14 @@ def test_study_on_a_local_cluster_equals_the_process_pool(tmp_path, uninterrupte
         run_study(spec, tmp_path / "pool", pool, quiet=True)
     finally:
         pool.close()
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, dashboard_address=None
-    ) as cluster:
+    with local_cluster(2) as cluster, distributed.Client(cluster) as client:
         argv = ["study", *SMALL, "--scheduler", cluster.scheduler_address, "--json"]
         assert main([*argv, "--out", str(tmp_path / "dask")]) == 0
+        # The cluster set up for rollouts: no profiler, no glibc trim threshold.
+        env = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+        callbacks = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
+    assert list(env.values()) == [None, None]
+    assert all("profile" not in c and "heartbeat" in c for c in callbacks.values())
     summary = json.loads(capsys.readouterr().out)
     assert (summary["backend"], summary["workers"]) == ("dask", 2)
     ref = chunk_bytes(uninterrupted)
@@ -236,3 +241,61 @@ def test_a_parameter_trial_hops_the_changed_leg_with_its_own_calibration(monkeyp
     assert result["status"] in ("timeout", "completed", "fell", "hit_riser")
     assert legs[0].m2 == 4.5  # the controller models the leg that is simulated
     assert result["calibrated"] is True
+
+
+def test_a_rerun_attribution_counts_what_the_raised_leg_closes():
+    from leg_sim.commands.studies.basin_reruns import attribute
+
+    template = np.array([[1, 1], [-1, 1]])  # it cannot return from one start
+    nominal = np.array([[[3, -1], [1, 2]]])  # 3 starts slower than the template
+    charged = np.array([[["thrust limit", "thrust limit"], ["", "swing time"]]], dtype=object)
+    rerun = np.array([[[1, 4], [1, 1]]])
+    row = attribute(nominal, rerun, template, charged, 4, "thrust limit")
+    assert (row["n_anchor_worse"], row["n_worse_closed"], row["n_faster"]) == (3, 2, 3)
+    # Hops behind the template: 2, a failure (4 + 1 - 1 = 4) and 1; the rerun removes
+    # 2, 1 and 1, and is itself 3 behind (4 hops against 1).
+    assert (row["hop_gap"], row["hop_gap_closed"], row["hop_gap_rerun"]) == (7, 4, 3)
+    assert row["charged"] == {"thrust limit": 2, "swing time": 1}
+    assert row["charged_closed"] == {"thrust limit": 1, "swing time": 1}
+    assert row["charge_confirmed_share"] == 0.5
+    # The same starts unchanged by the rerun: nothing is confirmed.
+    same = attribute(nominal, nominal, template, charged, 4, "thrust limit")
+    assert (same["n_worse_closed"], same["hop_gap_closed"], same["charge_confirmed_share"]) == (
+        0,
+        0,
+        0.0,
+    )
+
+
+def test_the_thrust_rerun_raises_the_limit_to_the_screw_motors_force():
+    from leg_sim.commands.studies.basin_reruns import changes_for
+    from leg_sim.physics import build_scene, leg_params
+
+    nominal = leg_params(build_scene("flat"))
+    design, config = changes_for("thrust")
+    raised = leg_params(build_scene("flat", edit=LegDesign(**design)))
+    assert config == {} and nominal.thrust_force_limit < raised.thrust_force_limit
+    assert raised.thrust_force_limit == pytest.approx(nominal.screw_force)
+
+
+def test_a_basin_rerun_is_measured_on_the_same_starts_and_seeds(tmp_path):
+    argv = ["basin", "--grid", "2", "--max-hops", "3", "--rerun", "estimator", "--workers", "1"]
+    summary = run_named(args_for([*argv, "--json"], tmp_path))
+    assert summary["n_trials"] == summary["n_completed"] == 8
+    chunks = [json.loads(p.read_text()) for p in sorted((tmp_path / "chunks").glob("*.json"))]
+    trials = [t for c in chunks for t in c["trials"]]
+    nominal = [t for t in trials if t["task"]["rerun"] is None]
+    rerun = [t for t in trials if t["task"]["rerun"] == "estimator"]
+    assert [t["task"]["seed"] for t in nominal] == [t["task"]["seed"] for t in rerun]
+    assert all(t["task"]["config"]["noise_length"] == 0.0 for t in rerun)
+    row = summary["reruns"]["estimator"]
+    a = np.array(summary["anchor_hops"])
+    r = np.array(row["anchor_hops"])
+    t = np.array(summary["template_hops"])
+    fails = 3 + 1
+    a_h, r_h = np.where(a >= 1, a, fails), np.where(r >= 1, r, fails)
+    assert row["n_faster"] == int((r_h < a_h).sum()) and row["n_slower"] == int((r_h > a_h).sum())
+    worse = (t >= 1) & (a_h > t)
+    assert row["n_anchor_worse"] == summary["n_anchor_worse"] == int(worse.sum())
+    assert row["hop_gap"] == int((a_h - t)[worse].sum())
+    assert row["n_worse_closed"] == int((worse & (r_h <= t)).sum())

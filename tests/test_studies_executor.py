@@ -69,6 +69,15 @@ def local_cluster():
         yield client
 
 
+@pytest.fixture
+def dask_backend(local_cluster):
+    """A DaskBackend on the module's cluster, closed after the test (its workers'
+    profiler started again)."""
+    backend = DaskBackend(client=local_cluster)
+    yield backend
+    backend.close()
+
+
 def test_process_pool_writes_the_serial_chunks_bit_for_bit(tmp_path, serial_reference):
     ref, results = serial_reference
     backend = ProcessPoolBackend(2)
@@ -81,12 +90,40 @@ def test_process_pool_writes_the_serial_chunks_bit_for_bit(tmp_path, serial_refe
 
 
 def test_dask_local_cluster_writes_the_serial_chunks_bit_for_bit(
-    tmp_path, serial_reference, local_cluster
+    tmp_path, serial_reference, dask_backend
 ):
     ref, results = serial_reference
-    run = run_study(spec(), tmp_path, DaskBackend(client=local_cluster), quiet=True)
+    run = run_study(spec(), tmp_path, dask_backend, quiet=True)
     assert run.results == results
     assert chunk_bytes(tmp_path) == chunk_bytes(ref)
+
+
+def profiler_state(task: dict) -> dict:
+    """Whether the Dask worker running this task has its statistical profiler on."""
+    from distributed import get_worker
+
+    pc = get_worker().periodic_callbacks.get("profile")
+    return {"seed": task["seed"], "profiling": bool(pc is not None and pc.is_running())}
+
+
+def workers_profiling(client) -> list[bool]:
+    def state(dask_worker):
+        pc = dask_worker.periodic_callbacks.get("profile")
+        return bool(pc is not None and pc.is_running())
+
+    return list(client.run(state).values())
+
+
+def test_a_dask_study_pauses_the_workers_profiler_and_restores_it(tmp_path, local_cluster):
+    assert workers_profiling(local_cluster) == [True, True]  # a plain cluster's default
+    toy = StudySpec("profiler", {}, [{"seed": i} for i in range(4)], profiler_state, 1)
+    backend = DaskBackend(client=local_cluster)
+    try:
+        run = run_study(toy, tmp_path, backend, quiet=True)
+    finally:
+        backend.close()
+    assert [r["profiling"] for r in run.results] == [False] * 4
+    assert workers_profiling(local_cluster) == [True, True]
 
 
 def test_a_pool_worker_killed_mid_chunk_is_retried(tmp_path, serial_reference):
@@ -102,16 +139,11 @@ def test_a_pool_worker_killed_mid_chunk_is_retried(tmp_path, serial_reference):
     assert run.results == results
 
 
-def test_a_dask_worker_killed_mid_chunk_is_retried(tmp_path, serial_reference, local_cluster):
+def test_a_dask_worker_killed_mid_chunk_is_retried(tmp_path, serial_reference, dask_backend):
     ref, results = serial_reference
     marker = tmp_path / "kill-once"
     marker.write_text("")
-    run = run_study(
-        spec(kill_once=str(marker)),
-        tmp_path / "out",
-        DaskBackend(client=local_cluster),
-        quiet=True,
-    )
+    run = run_study(spec(kill_once=str(marker)), tmp_path / "out", dask_backend, quiet=True)
     assert not marker.exists()
     assert run.results == results
 

@@ -13,7 +13,11 @@ carries its own seed, and a chunk is computed by one worker, trial after trial.
 * :class:`DaskBackend`: a ``dask.distributed`` scheduler (``--scheduler ADDRESS``). The
   scheduler re-runs the chunks of a lost worker on another one; the trial function is
   sent by reference, so every worker needs this leg-sim tree installed (checked: a
-  worker whose code version differs is refused).
+  worker whose code version differs is refused). While a study runs, each worker's
+  statistical profiler is paused
+  (:class:`leg_sim.studies.dask_plugins.PausedProfiler`); :func:`local_cluster` starts
+  a local cluster with the settings rollouts run fastest under
+  (:data:`ROLLOUT_WORKER_CONFIG`).
 
 Trial functions must be module-level callables (picklable by name) that take one task
 dict and return one JSON-ready dict.
@@ -33,6 +37,22 @@ from leg_sim.validation import InputError, check_int
 MAX_RETRIES = 3
 #: Seconds to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = 20.0
+
+#: Dask settings for a cluster whose workers run rollouts (pure Python, GIL-bound, about
+#: 0.3 s each; measured by scripts/bench_study_profile.py): no statistical profiler (it
+#: samples the rollout's deep stack every 10 ms, on the worker's event loop, which
+#: takes the GIL from the rollout), no glibc trim threshold (the Nanny's default
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` returns freed memory to the system after every
+#: numpy temporary and makes the rollout itself slower), slower event-loop health and
+#: system checks, and no work stealing (chunks are equal work, queued on the scheduler).
+ROLLOUT_WORKER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+}
 
 Chunk = tuple[int, Sequence[dict]]
 Trial = Callable[[dict], dict]
@@ -109,12 +129,27 @@ class ProcessPoolBackend:
             self._pool = None
 
 
+def local_cluster(workers: int):
+    """A ``dask.distributed.LocalCluster`` of ``workers`` single-threaded worker processes
+    set up for rollouts (:data:`ROLLOUT_WORKER_CONFIG`); close it when done."""
+    import dask
+    from distributed import LocalCluster
+
+    check_int("workers", workers, lo=1, hi=4096)
+    with dask.config.set(ROLLOUT_WORKER_CONFIG):
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+
+
 class DaskBackend:
     """Chunks on a ``dask.distributed`` cluster at ``address`` (or a given client)."""
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, *, client=None) -> None:
+    def __init__(
+        self, address: str | None = None, *, client=None, pause_profiler: bool = True
+    ) -> None:
         try:
             from distributed import Client
         except ImportError:
@@ -132,6 +167,8 @@ class DaskBackend:
         self.client = client
         self.workers = max(1, len(client.scheduler_info().get("workers", {})))
         self._check_code(client)
+        self._pause_profiler_wanted = pause_profiler
+        self._plugin_registered = False
 
     @staticmethod
     def _check_code(client) -> None:
@@ -148,9 +185,18 @@ class DaskBackend:
                     "install this tree on every worker."
                 )
 
+    def _pause_profiler(self) -> None:
+        """Register :class:`PausedProfiler` on every worker (once per backend)."""
+        from leg_sim.studies.dask_plugins import PausedProfiler
+
+        if self._pause_profiler_wanted and not self._plugin_registered:
+            self.client.register_plugin(PausedProfiler())
+            self._plugin_registered = True
+
     def run(self, trial: Trial, chunks: Sequence[Chunk]) -> Iterator[tuple[int, list[dict]]]:
         from distributed import as_completed
 
+        self._pause_profiler()
         futures = {}
         for index, tasks in chunks:
             f = self.client.submit(
@@ -165,6 +211,14 @@ class DaskBackend:
                 future.cancel()
 
     def close(self) -> None:
+        if self._plugin_registered:
+            from leg_sim.studies.dask_plugins import PausedProfiler
+
+            try:
+                self.client.unregister_worker_plugin(PausedProfiler.name)
+            except (OSError, ValueError, KeyError):
+                pass  # the cluster is gone or never had it: nothing to restore
+            self._plugin_registered = False
         if self._owned:
             self.client.close()
 
@@ -189,6 +243,8 @@ __all__ = [
     "MAX_RETRIES",
     "ProcessPoolBackend",
     "SerialBackend",
+    "ROLLOUT_WORKER_CONFIG",
+    "local_cluster",
     "make_backend",
     "run_chunk",
 ]

@@ -15,7 +15,10 @@ The template's basin at the same parameters (the SLIP fitted to the leg, the one
 running deadbeat of :mod:`controllers.deadbeat.running` iterated on its own map) is
 computed beside it (:mod:`leg_sim.commands.studies.basin_template`), and every start
 the anchor needs more hops for than the template is charged to the part of the jointed
-leg that first departs from the template in that run (:func:`cost_of`).
+leg that first departs from the template in that run (:func:`cost_of`). ``--rerun``
+hops the whole grid again with a part raised (the thrust limit, the estimator:
+:mod:`leg_sim.commands.studies.basin_reruns`) and measures how much of the gap that
+part costs.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ from leg_sim.commands.studies.basin_grid import (
     grid_axes,
     hops_to_return,
 )
-from leg_sim.commands.studies.rollouts import ROLLOUT_LOCK, error_result
+from leg_sim.commands.studies.basin_reruns import RERUNS, changes_for, parse_reruns
+from leg_sim.commands.studies.rollouts import ROLLOUT_LOCK, design_from, error_result
 from leg_sim.studies.runner import StudySpec
 from leg_sim.validation import InputError, check_int
 
@@ -133,6 +137,8 @@ def trial(task: dict) -> dict:
                 seed=task["seed"],
                 max_time=task["max_time"],
                 gains=PhaseGains(target_apex=target[0], target_speed=target[1]),
+                config_overrides=task.get("config") or None,
+                leg_edit=design_from(task),
             )
         except Exception as exc:  # the start's failure cause, not fatal to the study
             return {**error_result(exc), "hops_to_return": -1, "cost": "other"}
@@ -167,6 +173,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--course", default=None, help="course TOML (default: 40 m of flat ground)")
     p.add_argument("--grid", type=int, default=11, help="grid points per axis")
     p.add_argument("--max-hops", type=int, default=8, help="hops simulated from each start")
+    p.add_argument(
+        "--rerun",
+        default="",
+        help="hop the grid again with parts raised, to measure what each costs: "
+        f"comma-separated subset of {', '.join(RERUNS)} (default: none)",
+    )
 
 
 def build(args: argparse.Namespace) -> StudySpec:
@@ -176,24 +188,38 @@ def build(args: argparse.Namespace) -> StudySpec:
     heights, speeds, distances = grid_axes(n)
     stairs = has_stairs(spec)
     courses = [with_nosing_at(spec, d) for d in distances] if stairs else [spec]
+    reruns = parse_reruns(getattr(args, "rerun", ""))
+    per_grid = len(courses) * n * n
     tasks = []
-    for c, course in enumerate(courses):
-        for i, h in enumerate(heights):
-            for j, v in enumerate(speeds):
-                tasks.append(
-                    {
-                        "height": float(h),
-                        "speed": float(v),
-                        "index": [c, i, j],
-                        "distance": float(distances[c]) if stairs else None,
-                        "course": course,
-                        "seed": args.seed + len(tasks),
-                        "target_apex": TARGET_APEX,
-                        "target_speed": TARGET_SPEED,
-                        "max_time": SECONDS_PER_HOP * max_hops,
-                    }
-                )
-    inputs = {"grid": n, "max_hops": max_hops, "course": spec, "seed": args.seed, "stairs": stairs}
+    for rerun in [None, *reruns]:
+        design, config = changes_for(rerun) if rerun else ({}, {})
+        for c, course in enumerate(courses):
+            for i, h in enumerate(heights):
+                for j, v in enumerate(speeds):
+                    tasks.append(
+                        {
+                            "height": float(h),
+                            "speed": float(v),
+                            "index": [c, i, j],
+                            "distance": float(distances[c]) if stairs else None,
+                            "course": course,
+                            "seed": args.seed + len(tasks) % per_grid,  # a rerun: the same noise
+                            "target_apex": TARGET_APEX,
+                            "target_speed": TARGET_SPEED,
+                            "max_time": SECONDS_PER_HOP * max_hops,
+                            "rerun": rerun,
+                            "design": design,
+                            "config": config,
+                        }
+                    )
+    inputs = {
+        "grid": n,
+        "max_hops": max_hops,
+        "course": spec,
+        "seed": args.seed,
+        "stairs": stairs,
+        "reruns": reruns,
+    }
     return StudySpec("basin", inputs, tasks, trial, args.chunk_size)
 
 
@@ -218,6 +244,21 @@ def describe(summary: dict) -> str:
         f"2 hops: {a['2']:.4f} vs {t['2']:.4f}",
         f"starts the anchor needs more hops for: {summary['n_anchor_worse']}; charged to: "
         + (", ".join(f"{k} {v}" for k, v in summary["cost_counts"].items()) or "-"),
-        f"{summary['n_completed']}/{summary['n_trials']} starts in {summary['seconds']:.1f} s",
     ]
+    for name, r in summary.get("reruns", {}).items():
+        confirmed = r["charge_confirmed_share"]
+        lines.append(
+            f"rerun {name} ({r['part']} raised: {r['change']}): closes {r['n_worse_closed']} "
+            f"of {r['n_anchor_worse']} slower starts, {100 * r['gap_share_closed']:.0f} % of "
+            f"the {r['hop_gap']}-hop gap (its own gap {r['hop_gap_rerun']}); "
+            f"{r['n_faster']} starts faster, {r['n_slower']} slower"
+            + (
+                f"; of the starts charged to the {r['part']}, {100 * confirmed:.0f} % closed"
+                if confirmed is not None
+                else ""
+            )
+        )
+    lines.append(
+        f"{summary['n_completed']}/{summary['n_trials']} starts in {summary['seconds']:.1f} s"
+    )
     return "\n".join(lines)

@@ -44,16 +44,44 @@ def template_map(n: int, max_hops: int) -> np.ndarray:
     return np.array([[template_hops(h, v, max_hops, params) for v in speeds] for h in heights])
 
 
-def anchor_maps(spec: StudySpec, results: list) -> np.ndarray:
-    """Anchor hops to return, shape (nosing distances or 1, n, n); -2 for missing starts."""
+def anchor_maps(spec: StudySpec, results: list, rerun: str | None = None, key="hops_to_return"):
+    """Anchor hops to return (or another result ``key``) of the nominal leg's starts (or
+    of rerun ``rerun``'s), shape (nosing distances or 1, n, n); -2 (or "") for missing
+    starts."""
     n = spec.inputs["grid"]
     slices = n if spec.inputs["stairs"] else 1
-    out = np.full((slices, n, n), -2, dtype=int)
+    out = np.full((slices, n, n), -2, dtype=int) if key == "hops_to_return" else None
+    if out is None:
+        out = np.full((slices, n, n), "", dtype=object)
     for task, r in zip(spec.tasks, results, strict=True):
-        if r is not None:
+        if r is not None and task.get("rerun") == rerun:
             c, i, j = task["index"]
-            out[c, i, j] = r["hops_to_return"]
+            out[c, i, j] = r[key]
     return out
+
+
+def rerun_attribution(spec: StudySpec, results: list, template: np.ndarray) -> dict:
+    """Per ``--rerun``: what raising its part does to the gap (:func:`attribute`)."""
+    from leg_sim.commands.studies.basin_reruns import RERUNS, attribute
+
+    nominal = anchor_maps(spec, results)
+    charged = anchor_maps(spec, results, key="cost")
+    out = {}
+    for name in spec.inputs.get("reruns", []):
+        task = next(t for t in spec.tasks if t.get("rerun") == name)
+        rerun = anchor_maps(spec, results, name)
+        row = attribute(nominal, rerun, template, charged, spec.inputs["max_hops"], RERUNS[name])
+        row["change"] = {**task["design"], **task["config"]}
+        row["anchor_area"] = float((rerun >= 1).sum(axis=(1, 2)).mean() * _cell(spec))
+        row["anchor_hops"] = rerun.tolist()
+        out[name] = row
+    return out
+
+
+def _cell(spec: StudySpec) -> float:
+    """The area (m x m/s) of one cell of the height-speed grid."""
+    heights, speeds, _ = grid_axes(spec.inputs["grid"])
+    return float((heights[1] - heights[0]) * (speeds[1] - speeds[0]))
 
 
 def compare(spec: StudySpec, results: list) -> dict:
@@ -67,7 +95,7 @@ def compare(spec: StudySpec, results: list) -> dict:
     causes: Counter = Counter()
     worse = 0
     for task, r in zip(spec.tasks, results, strict=True):
-        if r is None:
+        if r is None or task.get("rerun") is not None:
             continue
         c, i, j = task["index"]
         a, t = r["hops_to_return"], template[i, j]
@@ -107,6 +135,8 @@ def compare(spec: StudySpec, results: list) -> dict:
     if spec.inputs["stairs"]:
         out["nosing_distances"] = distances.tolist()
         out["anchor_area_by_distance"] = slice_areas
+    if spec.inputs.get("reruns"):
+        out["reruns"] = rerun_attribution(spec, results, template)
     return out
 
 
