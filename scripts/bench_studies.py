@@ -13,7 +13,9 @@ warmed (one rollout on every worker: imports, numba cache, calibration load; exc
 from the timing) and closed in each round, so that no idle cluster runs beside the other
 backends. The time a bare 2-process pool takes to start and run a no-op is reported
 apart (what a process backend would add to a 0.3 s numba kernel such as the walking
-grid's). Wall time.
+grid's). Wall time; and, since wall time on a shared machine moves with the other work,
+also the CPU time per rollout of all of a backend's processes (its pool's / Dask's:
+the share of the pool's throughput Dask would reach on cores of its own).
 
 Usage: ``python scripts/bench_studies.py [--trials 24] [--chunk-size 4] [--repeats 3]``.
 """
@@ -47,6 +49,22 @@ def _warm(task: dict) -> dict:
     return robustness.trial(task)
 
 
+def _worker_pids(backend) -> list[int]:
+    """The backend's worker processes (none for this process)."""
+    if hasattr(backend, "client"):
+        return list(backend.client.run(os.getpid).values())
+    if hasattr(backend, "worker_pids"):
+        return backend.worker_pids()
+    return []
+
+
+def _cpu_seconds(pids: list[int]) -> float:
+    """User + system CPU time (s) of the processes so far."""
+    import psutil
+
+    return sum(sum(psutil.Process(pid).cpu_times()[:2]) for pid in pids)
+
+
 def _timed(backend, spec, warm_spec) -> dict:
     from leg_sim.studies.runner import run_study
 
@@ -56,10 +74,12 @@ def _timed(backend, spec, warm_spec) -> dict:
             backend.client.run(_warm, warm_spec.tasks[0])
         run_study(warm_spec, Path(tmp) / "warm", backend, quiet=True)
         startup = time.perf_counter() - t0
-        t0, c0 = time.perf_counter(), time.process_time()
+        pids = [os.getpid(), *_worker_pids(backend)]
+        c0 = _cpu_seconds(pids)
+        t0 = time.perf_counter()
         run = run_study(spec, Path(tmp) / "study", backend, quiet=True)
         seconds = time.perf_counter() - t0
-        cpu = time.process_time() - c0
+        cpu = _cpu_seconds(pids) - c0
     assert run.finished
     return {
         "backend": backend.name,
@@ -68,8 +88,10 @@ def _timed(backend, spec, warm_spec) -> dict:
         "seconds": seconds,
         "rollouts_per_second": len(spec.tasks) / seconds,
         "warmup_seconds": startup,
-        # This process's CPU time: the rollouts' own for the serial backend (per rollout).
-        "cpu_seconds_per_rollout_here": cpu / len(spec.tasks),
+        # CPU time of this process (the pool's manager; a LocalCluster's scheduler,
+        # nannies and client) and of the workers, per rollout: what the executor costs
+        # on a machine whose cores it has to itself.
+        "cpu_seconds_per_rollout": cpu / len(spec.tasks),
         "results": run.results,
     }
 
@@ -145,7 +167,8 @@ def main(argv=None) -> dict:
                     f"round {r} {row['backend']:12s} {row['workers']} workers: "
                     f"{row['rollouts']} rollouts in {row['seconds']:6.2f} s = "
                     f"{row['rollouts_per_second']:5.2f} rollouts/s (warm-up "
-                    f"{row['warmup_seconds']:.2f} s)",
+                    f"{row['warmup_seconds']:.2f} s), {row['cpu_seconds_per_rollout']:.4f} CPU s "
+                    "a rollout in all its processes",
                     flush=True,
                 )
             rounds.append({row["backend"]: row for row in rows})
@@ -169,6 +192,14 @@ def main(argv=None) -> dict:
             [rnd[a]["rollouts_per_second"] / rnd[b]["rollouts_per_second"] for rnd in rounds]
         )
 
+    def cpu_ratio(a: str, b: str) -> dict:  # b's CPU per rollout over a's: a's efficiency
+        return _spread(
+            [
+                rnd[b]["cpu_seconds_per_rollout"] / rnd[a]["cpu_seconds_per_rollout"]
+                for rnd in rounds
+            ]
+        )
+
     startup = pool_startup_seconds()
     out = {
         "chunk_size": args.chunk_size,
@@ -178,6 +209,8 @@ def main(argv=None) -> dict:
         "pool2_over_serial": ratio("process-pool", "serial"),
         "dask2_over_pool2": ratio("dask", "process-pool"),
         "plain_dask2_over_pool2": ratio("dask-plain", "process-pool"),
+        "dask2_over_pool2_by_cpu": cpu_ratio("dask", "process-pool"),
+        "plain_dask2_over_pool2_by_cpu": cpu_ratio("dask-plain", "process-pool"),
         "identical_results": same,
         "pool_startup_seconds": startup,
         "cpu_count": os.cpu_count(),
@@ -191,7 +224,9 @@ def main(argv=None) -> dict:
     print(
         f"over {args.repeats} rounds, median (min-max): 2 workers / 1 worker "
         f"{text('pool2_over_serial')} (target >= 1.8); Dask / pool {text('dask2_over_pool2')} "
-        f"(target >= 0.9), a plain LocalCluster {text('plain_dask2_over_pool2')}; chunk size "
+        f"(target >= 0.9), a plain LocalCluster {text('plain_dask2_over_pool2')}; by CPU time "
+        f"per rollout (pool's / Dask's) {text('dask2_over_pool2_by_cpu')}, plain "
+        f"{text('plain_dask2_over_pool2_by_cpu')}; chunk size "
         f"{args.chunk_size}; identical results: {same}; bare 2-process pool start + no-op "
         f"{startup:.2f} s; load average "
         + ", ".join(f"{x:.1f}" for x in out["load_average_1min"])

@@ -12,6 +12,7 @@ every run (psutil). Per run this gives:
 * CPU s per rollout of the workers outside the trial (event loop, heartbeats, profiler,
   (de)serialisation) and of this process (pool manager; or Dask's scheduler, nannies and
   client, which a ``LocalCluster`` runs here);
+* the workers' minor page faults and context switches per rollout;
 * the workers' idle share: run wall time minus the trials' wall time (scheduling latency,
   load imbalance at the end);
 * the pickled size of one chunk's task payload and of its results (bytes).
@@ -65,13 +66,18 @@ def _spec(trials: int, chunk_size: int, seed: int):
     return StudySpec("profile", {"trials": trials, "seed": seed}, tasks, timed_trial, chunk_size)
 
 
-def _cpu(pids: list[int]) -> dict[int, float]:
+def _cpu(pids: list[int]) -> dict[int, tuple[float, int, int]]:
+    """(CPU s, minor page faults, context switches) of each process so far."""
     import psutil
 
     out = {}
     for pid in pids:
-        t = psutil.Process(pid).cpu_times()
-        out[pid] = t.user + t.system
+        p = psutil.Process(pid)
+        t = p.cpu_times()
+        with open(f"/proc/{pid}/stat") as f:  # field 10: minor faults
+            minflt = int(f.read().rsplit(")", 1)[1].split()[7])
+        switches = sum(p.num_ctx_switches())
+        out[pid] = (t.user + t.system, minflt, switches)
     return out
 
 
@@ -90,7 +96,9 @@ def _timed_run(backend, spec, worker_pids: list[int]) -> dict:
     n = len(spec.tasks)
     trial_cpu = sum(r["cpu"] for r in run.results)
     trial_wall = sum(r["wall"] for r in run.results)
-    workers_cpu = sum(after[p] - before[p] for p in worker_pids)
+    workers_cpu = sum(after[p][0] - before[p][0] for p in worker_pids)
+    faults = sum(after[p][1] - before[p][1] for p in worker_pids)
+    switches = sum(after[p][2] - before[p][2] for p in worker_pids)
     return {
         "backend": backend.name,
         "seconds": wall,
@@ -98,7 +106,9 @@ def _timed_run(backend, spec, worker_pids: list[int]) -> dict:
         "trial_cpu_per_rollout": trial_cpu / n,
         "trial_wall_over_cpu": trial_wall / trial_cpu,
         "worker_cpu_outside_trials_per_rollout": (workers_cpu - trial_cpu) / n,
-        "main_process_cpu_per_rollout": (after[here] - before[here]) / n,
+        "main_process_cpu_per_rollout": (after[here][0] - before[here][0]) / n,
+        "worker_page_faults_per_rollout": faults / n,
+        "worker_context_switches_per_rollout": switches / n,
         "worker_idle_share": 1.0 - trial_wall / (wall * len(worker_pids)),
         "results": [r["result"] for r in run.results],
     }
@@ -132,6 +142,9 @@ def _dask_cluster(variant: str):
         cfg = VARIANTS[variant]
     else:
         raise SystemExit(f"--variants: unknown {variant!r} ({', '.join(VARIANTS)}, tuned)")
+    # An earlier variant's Nanny left its trim threshold in os.environ (it runs in this
+    # process); without this, every later variant's workers would inherit it.
+    os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     with dask.config.set(cfg):
         return distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -183,8 +196,7 @@ def main(argv=None) -> dict:
 
         with tempfile.TemporaryDirectory() as tmp:
             run_study(warm, Path(tmp) / "w", pool, quiet=True)
-        pool_pids = list(pool._pool._processes)  # noqa: SLF001 (profiling only)
-        pids = {"pool": pool_pids}
+        pids = {"pool": pool.worker_pids()}
         for v in variants:
             cluster = _dask_cluster(v)
             client = distributed.Client(cluster)
@@ -205,7 +217,9 @@ def main(argv=None) -> dict:
                     f"rollout: trial CPU {row['trial_cpu_per_rollout']:.4f} s, workers' other "
                     f"CPU {row['worker_cpu_outside_trials_per_rollout']:.4f} s, main process "
                     f"{row['main_process_cpu_per_rollout']:.4f} s; workers idle "
-                    f"{100 * row['worker_idle_share']:.1f} %; trial wall/CPU "
+                    f"{100 * row['worker_idle_share']:.1f} %; page faults "
+                    f"{row['worker_page_faults_per_rollout']:.0f}, context switches "
+                    f"{row['worker_context_switches_per_rollout']:.0f}; trial wall/CPU "
                     f"{row['trial_wall_over_cpu']:.3f}; load {row['load_average_1min']:.1f}",
                     flush=True,
                 )
@@ -236,6 +250,8 @@ def main(argv=None) -> dict:
                 "worker_cpu_outside_trials_per_rollout",
                 "main_process_cpu_per_rollout",
                 "worker_idle_share",
+                "worker_page_faults_per_rollout",
+                "worker_context_switches_per_rollout",
             )
         }
         for name in order

@@ -250,7 +250,7 @@ def test_a_rerun_attribution_counts_what_the_raised_leg_closes():
     nominal = np.array([[[3, -1], [1, 2]]])  # 3 starts slower than the template
     charged = np.array([[["thrust limit", "thrust limit"], ["", "swing time"]]], dtype=object)
     rerun = np.array([[[1, 4], [1, 1]]])
-    row = attribute(nominal, rerun, template, charged, 4, "thrust limit")
+    row = attribute(nominal, rerun, template, charged, 4, ("thrust limit",))
     assert (row["n_anchor_worse"], row["n_worse_closed"], row["n_faster"]) == (3, 2, 3)
     # Hops behind the template: 2, a failure (4 + 1 - 1 = 4) and 1; the rerun removes
     # 2, 1 and 1, and is itself 3 behind (4 hops against 1).
@@ -258,8 +258,10 @@ def test_a_rerun_attribution_counts_what_the_raised_leg_closes():
     assert row["charged"] == {"thrust limit": 2, "swing time": 1}
     assert row["charged_closed"] == {"thrust limit": 1, "swing time": 1}
     assert row["charge_confirmed_share"] == 0.5
+    both = attribute(nominal, rerun, template, charged, 4, ("thrust limit", "swing time"))
+    assert both["charge_confirmed_share"] == 2 / 3
     # The same starts unchanged by the rerun: nothing is confirmed.
-    same = attribute(nominal, nominal, template, charged, 4, "thrust limit")
+    same = attribute(nominal, nominal, template, charged, 4, ("thrust limit",))
     assert (same["n_worse_closed"], same["hop_gap_closed"], same["charge_confirmed_share"]) == (
         0,
         0,
@@ -267,15 +269,23 @@ def test_a_rerun_attribution_counts_what_the_raised_leg_closes():
     )
 
 
-def test_the_thrust_rerun_raises_the_limit_to_the_screw_motors_force():
-    from leg_sim.commands.studies.basin_reruns import changes_for
+def test_the_reruns_raise_the_thrust_and_the_drives_of_the_simulated_leg():
+    from leg_sim.commands.studies.basin_reruns import DRIVE_RAISE, THRUST_RAISE, changes_for
     from leg_sim.physics import build_scene, leg_params
 
     nominal = leg_params(build_scene("flat"))
     design, config = changes_for("thrust")
-    raised = leg_params(build_scene("flat", edit=LegDesign(**design)))
-    assert config == {} and nominal.thrust_force_limit < raised.thrust_force_limit
-    assert raised.thrust_force_limit == pytest.approx(nominal.screw_force)
+    thrust = leg_params(build_scene("flat", edit=LegDesign(**design)))
+    assert config == {}
+    assert thrust.thrust_force_limit == pytest.approx(THRUST_RAISE * nominal.thrust_force_limit)
+    assert thrust.screw_force == pytest.approx(THRUST_RAISE * nominal.screw_force)
+    assert thrust.screw_force >= thrust.thrust_force_limit  # the motors do not bound it
+    assert thrust.hip_torque_limit == nominal.hip_torque_limit
+    design, config = changes_for("drives")
+    drives = leg_params(build_scene("flat", edit=LegDesign(**design)))
+    assert drives.hip_torque_limit == pytest.approx(DRIVE_RAISE * nominal.hip_torque_limit)
+    assert drives.knee_torque_limit == pytest.approx(DRIVE_RAISE * nominal.knee_torque_limit)
+    assert drives.thrust_force_limit == nominal.thrust_force_limit
 
 
 def test_a_basin_rerun_is_measured_on_the_same_starts_and_seeds(tmp_path):

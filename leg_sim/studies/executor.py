@@ -25,6 +25,7 @@ dict and return one JSON-ready dict.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -42,9 +43,10 @@ CONNECT_TIMEOUT = 20.0
 #: 0.3 s each; measured by scripts/bench_study_profile.py): no statistical profiler (it
 #: samples the rollout's deep stack every 10 ms, on the worker's event loop, which
 #: takes the GIL from the rollout), no glibc trim threshold (the Nanny's default
-#: ``MALLOC_TRIM_THRESHOLD_=65536`` returns freed memory to the system after every
-#: numpy temporary and makes the rollout itself slower), slower event-loop health and
-#: system checks, and no work stealing (chunks are equal work, queued on the scheduler).
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` hands freed memory back to the system at once: the
+#: rollout's page faults triple and its system time doubles), slower event-loop health
+#: and system checks, and no work stealing (chunks are equal work, queued on the
+#: scheduler).
 ROLLOUT_WORKER_CONFIG = {
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
     "distributed.worker.profile.enabled": False,
@@ -96,6 +98,10 @@ class ProcessPoolBackend:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context)
         return self._pool
 
+    def worker_pids(self) -> list[int]:
+        """Process ids of the pool's live workers (none before its first run)."""
+        return [] if self._pool is None else list(self._pool._processes or {})
+
     def run(self, trial: Trial, chunks: Sequence[Chunk]) -> Iterator[tuple[int, list[dict]]]:
         todo = {index: tasks for index, tasks in chunks}
         tries = dict.fromkeys(todo, 0)
@@ -129,14 +135,33 @@ class ProcessPoolBackend:
             self._pool = None
 
 
+#: glibc's trim threshold variable, which a Dask Nanny sets before it spawns a worker.
+TRIM_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
+
+
+@contextlib.contextmanager
+def _without_environment_variable(name: str):
+    """``name`` absent from this process's environment inside the block (restored after):
+    a ``LocalCluster``'s Nanny runs in this process and leaves its pre-spawn variables in
+    ``os.environ``, where every process spawned later would inherit them."""
+    saved = os.environ.pop(name, None)
+    try:
+        yield
+    finally:
+        if saved is not None:
+            os.environ[name] = saved
+
+
 def local_cluster(workers: int):
     """A ``dask.distributed.LocalCluster`` of ``workers`` single-threaded worker processes
-    set up for rollouts (:data:`ROLLOUT_WORKER_CONFIG`); close it when done."""
+    set up for rollouts (:data:`ROLLOUT_WORKER_CONFIG`; the workers never inherit a trim
+    threshold, even one an earlier cluster's Nanny left in this process); close it when
+    done."""
     import dask
     from distributed import LocalCluster
 
     check_int("workers", workers, lo=1, hi=4096)
-    with dask.config.set(ROLLOUT_WORKER_CONFIG):
+    with dask.config.set(ROLLOUT_WORKER_CONFIG), _without_environment_variable(TRIM_VARIABLE):
         return LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )

@@ -5,7 +5,8 @@ so the robot file stays the one place the leg's parameters live. It is a frozen,
 hashable dataclass: it can be pickled to a worker process and used as a cache key (the
 controller's stance calibration is made once per design and process).
 
-Units: N/m (stiffness), kg (masses), N (thrust force limit), m (screw lead).
+Units: N/m (stiffness), kg (masses), N (thrust force limit), m (screw lead); the
+current scales are factors.
 """
 
 from __future__ import annotations
@@ -34,12 +35,27 @@ def _scale_inertial(body, mass: float) -> None:
         inertial.diaginertia = [float(v) * mass / old for v in inertial.diaginertia]
 
 
+def _scale_current_limit(actuator, scale: float) -> None:
+    """Multiply a dcmotor's current limit (its ``saturation``'s second entry, A) by
+    ``scale``: its peak force or torque scales with it."""
+    saturation = actuator.saturation
+    if saturation is None and actuator.dclass is not None:
+        saturation = actuator.dclass.dcmotor.saturation
+    if saturation is None:
+        raise InputError(f"actuator {actuator.name!r} has no dcmotor saturation to scale.")
+    values = [float(v) for v in saturation]
+    values[1] *= scale  # the other entries kept as the class sets them
+    actuator.saturation = values
+
+
 @dataclass(frozen=True)
 class LegDesign:
     """The leg's design changes: upper/lower spring stiffness ``k1``/``k2`` (N/m), knee
     mass ``m2`` and foot mass ``m3`` (kg), the thrust's force limit (N: the screw's nut
-    travel each way becomes it / k1; the screw motor's peak force still bounds it) and
-    the ball screw's ``screw_lead`` (m of nut travel per rotor turn)."""
+    travel each way becomes it / k1; the screw motor's peak force still bounds it), the
+    ball screw's ``screw_lead`` (m of nut travel per rotor turn), and factors on the
+    current limit (so the peak force or torque) of the screw's motors
+    (``screw_current_scale``) and of the hip and knee motors (``joint_current_scale``)."""
 
     k1: float | None = None
     k2: float | None = None
@@ -47,6 +63,8 @@ class LegDesign:
     m3: float | None = None
     thrust_force_limit: float | None = None
     screw_lead: float | None = None
+    screw_current_scale: float | None = None
+    joint_current_scale: float | None = None
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -85,6 +103,11 @@ class LegDesign:
             find("joint", "thrust_screw").range = [-travel, travel]
         if self.screw_lead is not None:
             find("actuator", "thrust").gear = [2.0 * math.pi / self.screw_lead]
+        if self.screw_current_scale is not None:
+            _scale_current_limit(find("actuator", "thrust"), self.screw_current_scale)
+        if self.joint_current_scale is not None:
+            for name in ("hip", "knee"):
+                _scale_current_limit(find("actuator", name), self.joint_current_scale)
 
 
 __all__ = ["LegDesign", "series_split"]

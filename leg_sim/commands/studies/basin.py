@@ -16,9 +16,9 @@ running deadbeat of :mod:`controllers.deadbeat.running` iterated on its own map)
 computed beside it (:mod:`leg_sim.commands.studies.basin_template`), and every start
 the anchor needs more hops for than the template is charged to the part of the jointed
 leg that first departs from the template in that run (:func:`cost_of`). ``--rerun``
-hops the whole grid again with a part raised (the thrust limit, the estimator:
-:mod:`leg_sim.commands.studies.basin_reruns`) and measures how much of the gap that
-part costs.
+hops the whole grid again with a part raised (the thrust limit, the hip and knee
+drives, the sensing: :mod:`leg_sim.commands.studies.basin_reruns`) and measures how much
+of the gap that part costs.
 """
 
 from __future__ import annotations
@@ -247,13 +247,14 @@ def describe(summary: dict) -> str:
     ]
     for name, r in summary.get("reruns", {}).items():
         confirmed = r["charge_confirmed_share"]
+        parts = " and ".join(r["parts"])
         lines.append(
-            f"rerun {name} ({r['part']} raised: {r['change']}): closes {r['n_worse_closed']} "
+            f"rerun {name} ({parts} raised: {r['change']}): closes {r['n_worse_closed']} "
             f"of {r['n_anchor_worse']} slower starts, {100 * r['gap_share_closed']:.0f} % of "
             f"the {r['hop_gap']}-hop gap (its own gap {r['hop_gap_rerun']}); "
             f"{r['n_faster']} starts faster, {r['n_slower']} slower"
             + (
-                f"; of the starts charged to the {r['part']}, {100 * confirmed:.0f} % closed"
+                f"; of the starts charged to the {parts}, {100 * confirmed:.0f} % closed"
                 if confirmed is not None
                 else ""
             )

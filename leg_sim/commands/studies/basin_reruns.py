@@ -3,8 +3,9 @@
 The first-departure rule (:func:`leg_sim.commands.studies.basin.cost_of`) names the part
 of the jointed leg that first leaves the template in a run; on stairs it charges nearly
 every slower start to the thrust limit, since the stairs planner pushes at saturation
-from the first hop. A rerun settles it: every start is hopped again with that part
-raised (``--rerun``, :data:`RERUNS`), and a start the anchor needed more hops for than
+from the first hop. A rerun settles it: every start is hopped again (the same seed) with
+a part raised (``--rerun``, :data:`RERUNS`: the thrust, the hip and knee drives, the
+sensing), and a start the anchor needed more hops for than
 the template is *closed* by the rerun when the raised leg needs no more than the
 template. Per rerun the summary gives how many of the slower starts it closes, how many
 it speeds up or slows down, the share of the hop gap it removes (a failed start counts
@@ -19,12 +20,16 @@ from collections import Counter
 
 import numpy as np
 
-#: --rerun name -> the part raised and how: leg design changes (``LegDesign`` fields, set
-#: from the nominal leg by :func:`changes_for`) and rollout config overrides.
+#: --rerun name -> the parts of the jointed leg (names of the basin's costs) it raises.
 RERUNS = {
-    "thrust": "thrust limit",
-    "estimator": "estimator",
+    "thrust": ("thrust limit",),
+    "drives": ("swing time", "knee fold"),
+    "estimator": ("estimator",),
 }
+#: Factor on the thrust force limit and the screw motors' current in the thrust rerun.
+THRUST_RAISE = 2.0
+#: Factor on the hip and knee motors' current limit (peak torque) in the drives rerun.
+DRIVE_RAISE = 2.0
 #: Sensor noise of the estimator rerun: none (the hop command's noise keys).
 NO_NOISE = {"noise_angle": 0.0, "noise_length": 0.0, "noise_rate": 0.0, "noise_force": 0.0}
 
@@ -43,16 +48,21 @@ def parse_reruns(text: str | None) -> list[str]:
 def changes_for(name: str) -> tuple[dict, dict]:
     """(leg design changes, rollout config overrides) of rerun ``name``.
 
-    ``thrust``: the thrust force limit (N) raised from the screw nut's travel times k1 to
-    the screw motors' peak force (the nut's travel grows to match; the motors' current
-    limit then bounds the push). ``estimator``: no sensor noise, so the apex estimate is
-    off the true apex only by the flight estimate's own error.
+    ``thrust``: the thrust force limit (N) :data:`THRUST_RAISE` times the nominal leg's
+    (the screw nut's travel grows to match) and the screw motors' current limit as much,
+    so that neither the travel nor the motors bound the push at the nominal limit (their
+    no-load speed is unchanged). ``drives``: the hip and knee motors' current limit, so
+    their peak torque, :data:`DRIVE_RAISE` times (a faster swing and knee fold).
+    ``estimator``: no sensor noise, so the apex estimate is off the true apex only by
+    the flight estimate's own error.
     """
     if name == "thrust":
         from leg_sim.physics import leg_params, load_robot
 
-        leg = leg_params(load_robot())
-        return {"thrust_force_limit": float(leg.screw_force)}, {}
+        limit = float(leg_params(load_robot()).thrust_force_limit)
+        return {"thrust_force_limit": THRUST_RAISE * limit, "screw_current_scale": THRUST_RAISE}, {}
+    if name == "drives":
+        return {"joint_current_scale": DRIVE_RAISE}, {}
     if name == "estimator":
         return {}, dict(NO_NOISE)
     raise KeyError(name)
@@ -69,9 +79,9 @@ def attribute(
     template: np.ndarray,
     charged: np.ndarray,
     max_hops: int,
-    part: str,
+    parts: tuple[str, ...],
 ) -> dict:
-    """What raising ``part`` does to the anchor's gap behind the template.
+    """What raising ``parts`` does to the anchor's gap behind the template.
 
     ``nominal``, ``rerun``: anchor hops to return (-1 failed, -2 missing), shape
     (slices, n, n); ``template``: (n, n); ``charged``: the first-departure part of each
@@ -104,8 +114,9 @@ def attribute(
         if r_h <= t:
             closed += 1
             charged_closed[cause] += 1
+    mine = sum(charged_all[p] for p in parts)
     return {
-        "part": part,
+        "parts": list(parts),
         "n_anchor_worse": worse,
         "n_worse_closed": closed,
         "n_faster": faster,
@@ -116,10 +127,17 @@ def attribute(
         "hop_gap_rerun": gap_rerun,
         "charged_closed": {c: charged_closed[c] for c in charged_all},
         "charged": dict(charged_all),
-        "charge_confirmed_share": (
-            charged_closed[part] / charged_all[part] if charged_all[part] else None
-        ),
+        # Of the starts charged to these parts, the share the rerun closed.
+        "charge_confirmed_share": (sum(charged_closed[p] for p in parts) / mine if mine else None),
     }
 
 
-__all__ = ["NO_NOISE", "RERUNS", "attribute", "changes_for", "parse_reruns"]
+__all__ = [
+    "DRIVE_RAISE",
+    "NO_NOISE",
+    "RERUNS",
+    "THRUST_RAISE",
+    "attribute",
+    "changes_for",
+    "parse_reruns",
+]
