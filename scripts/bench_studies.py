@@ -209,6 +209,10 @@ def main(argv=None) -> dict:
         "pool2_over_serial": ratio("process-pool", "serial"),
         "dask2_over_pool2": ratio("dask", "process-pool"),
         "plain_dask2_over_pool2": ratio("dask-plain", "process-pool"),
+        # 2 workers' throughput over 1 worker's on 2 cores of their own: 2 x the ratio.
+        "pool2_over_serial_by_cpu": {
+            k: 2.0 * v for k, v in cpu_ratio("process-pool", "serial").items()
+        },
         "dask2_over_pool2_by_cpu": cpu_ratio("dask", "process-pool"),
         "plain_dask2_over_pool2_by_cpu": cpu_ratio("dask-plain", "process-pool"),
         "identical_results": same,
@@ -223,7 +227,9 @@ def main(argv=None) -> dict:
 
     print(
         f"over {args.repeats} rounds, median (min-max): 2 workers / 1 worker "
-        f"{text('pool2_over_serial')} (target >= 1.8); Dask / pool {text('dask2_over_pool2')} "
+        f"{text('pool2_over_serial')} (target >= 1.8), by CPU time "
+        f"{text('pool2_over_serial_by_cpu')}; "
+        f"Dask / pool {text('dask2_over_pool2')} "
         f"(target >= 0.9), a plain LocalCluster {text('plain_dask2_over_pool2')}; by CPU time "
         f"per rollout (pool's / Dask's) {text('dask2_over_pool2_by_cpu')}, plain "
         f"{text('plain_dask2_over_pool2_by_cpu')}; chunk size "

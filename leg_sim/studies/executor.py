@@ -231,9 +231,8 @@ class DaskBackend:
         try:
             for future in as_completed(futures):
                 yield futures[future], future.result()
-        finally:
-            for future in futures:
-                future.cancel()
+        finally:  # one message for all (the finished ones release their results)
+            self.client.cancel(list(futures))
 
     def close(self) -> None:
         if self._plugin_registered:
