@@ -309,3 +309,11 @@ def test_a_basin_rerun_is_measured_on_the_same_starts_and_seeds(tmp_path):
     assert row["n_anchor_worse"] == summary["n_anchor_worse"] == int(worse.sum())
     assert row["hop_gap"] == int((a_h - t)[worse].sum())
     assert row["n_worse_closed"] == int((worse & (r_h <= t)).sum())
+
+
+def test_an_unknown_basin_rerun_is_refused_in_one_sentence(tmp_path, capsys):
+    status = main(["study", "basin", "--rerun", "thrust,wings", "--out", str(tmp_path / "b")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1
+    assert "--rerun" in err[0] and "thrust, drives, estimator" in err[0]
+    assert not (tmp_path / "b").exists()
