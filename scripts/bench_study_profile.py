@@ -15,7 +15,8 @@ every run (psutil). Per run this gives:
 * the workers' minor page faults and context switches per rollout;
 * the workers' idle share: run wall time minus the trials' wall time (scheduling latency,
   load imbalance at the end);
-* the pickled size of one chunk's task payload and of its results (bytes).
+* the size of one chunk's task payload and of its results as each executor sends them
+  (bytes).
 
 Dask variants (``--variants``, :data:`VARIANTS`): ``default`` (a plain ``LocalCluster``),
 one setting changed each (``notrim``, ``noprof``, ``paused``: the executor's plugin that
@@ -34,7 +35,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import pickle
 import statistics
 import sys
 import tempfile
@@ -152,14 +152,23 @@ def _dask_cluster(variant: str):
 
 
 def _payload_bytes(spec) -> dict:
+    """Bytes of one chunk's task payload and results as each executor sends them: the
+    pool through multiprocessing's pickler, Dask through its own serialisation."""
+    from multiprocessing.reduction import ForkingPickler
+
+    from distributed.protocol import serialize_bytes
+
     from leg_sim.commands.studies import robustness
     from leg_sim.studies.executor import run_chunk
 
     tasks = spec.chunks()[0][1]
     results = [robustness.trial(t) for t in tasks]
+    payload = (run_chunk, robustness.trial, tasks)
     return {
-        "chunk_tasks_pickled": len(pickle.dumps((run_chunk, robustness.trial, tasks))),
-        "chunk_results_pickled": len(pickle.dumps(results)),
+        "chunk_tasks_pool": len(ForkingPickler.dumps(payload)),
+        "chunk_results_pool": len(ForkingPickler.dumps(results)),
+        "chunk_tasks_dask": len(serialize_bytes(payload)),
+        "chunk_results_dask": len(serialize_bytes(results)),
         "chunk_results_json": len(json.dumps(results)),
     }
 
