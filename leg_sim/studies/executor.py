@@ -13,7 +13,11 @@ carries its own seed, and a chunk is computed by one worker, trial after trial.
 * :class:`DaskBackend`: a ``dask.distributed`` scheduler (``--scheduler ADDRESS``). The
   scheduler re-runs the chunks of a lost worker on another one; the trial function is
   sent by reference, so every worker needs this leg-sim tree installed (checked: a
-  worker whose code version differs is refused).
+  worker whose code version differs is refused). While a study runs, each worker's
+  statistical profiler is paused
+  (:class:`leg_sim.studies.dask_plugins.PausedProfiler`); :func:`local_cluster` starts
+  a local cluster with the settings rollouts run fastest under
+  (:data:`ROLLOUT_WORKER_CONFIG`).
 
 Trial functions must be module-level callables (picklable by name) that take one task
 dict and return one JSON-ready dict.
@@ -21,6 +25,7 @@ dict and return one JSON-ready dict.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -33,6 +38,23 @@ from leg_sim.validation import InputError, check_int
 MAX_RETRIES = 3
 #: Seconds to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = 20.0
+
+#: Dask settings for a cluster whose workers run rollouts (pure Python, GIL-bound, about
+#: 0.3 s each; measured by scripts/bench_study_profile.py): no statistical profiler (it
+#: samples the rollout's deep stack every 10 ms, on the worker's event loop, which
+#: takes the GIL from the rollout), no glibc trim threshold (the Nanny's default
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` hands freed memory back to the system at once: the
+#: rollout's page faults triple and its system time doubles), slower event-loop health
+#: and system checks, and no work stealing (chunks are equal work, queued on the
+#: scheduler).
+ROLLOUT_WORKER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+}
 
 Chunk = tuple[int, Sequence[dict]]
 Trial = Callable[[dict], dict]
@@ -76,6 +98,10 @@ class ProcessPoolBackend:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context)
         return self._pool
 
+    def worker_pids(self) -> list[int]:
+        """Process ids of the pool's live workers (none before its first run)."""
+        return [] if self._pool is None else list(self._pool._processes or {})
+
     def run(self, trial: Trial, chunks: Sequence[Chunk]) -> Iterator[tuple[int, list[dict]]]:
         todo = {index: tasks for index, tasks in chunks}
         tries = dict.fromkeys(todo, 0)
@@ -109,12 +135,46 @@ class ProcessPoolBackend:
             self._pool = None
 
 
+#: glibc's trim threshold variable, which a Dask Nanny sets before it spawns a worker.
+TRIM_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
+
+
+@contextlib.contextmanager
+def _without_environment_variable(name: str):
+    """``name`` absent from this process's environment inside the block (restored after):
+    a ``LocalCluster``'s Nanny runs in this process and leaves its pre-spawn variables in
+    ``os.environ``, where every process spawned later would inherit them."""
+    saved = os.environ.pop(name, None)
+    try:
+        yield
+    finally:
+        if saved is not None:
+            os.environ[name] = saved
+
+
+def local_cluster(workers: int):
+    """A ``dask.distributed.LocalCluster`` of ``workers`` single-threaded worker processes
+    set up for rollouts (:data:`ROLLOUT_WORKER_CONFIG`; the workers never inherit a trim
+    threshold, even one an earlier cluster's Nanny left in this process); close it when
+    done."""
+    import dask
+    from distributed import LocalCluster
+
+    check_int("workers", workers, lo=1, hi=4096)
+    with dask.config.set(ROLLOUT_WORKER_CONFIG), _without_environment_variable(TRIM_VARIABLE):
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+
+
 class DaskBackend:
     """Chunks on a ``dask.distributed`` cluster at ``address`` (or a given client)."""
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, *, client=None) -> None:
+    def __init__(
+        self, address: str | None = None, *, client=None, pause_profiler: bool = True
+    ) -> None:
         try:
             from distributed import Client
         except ImportError:
@@ -132,6 +192,8 @@ class DaskBackend:
         self.client = client
         self.workers = max(1, len(client.scheduler_info().get("workers", {})))
         self._check_code(client)
+        self._pause_profiler_wanted = pause_profiler
+        self._plugin_registered = False
 
     @staticmethod
     def _check_code(client) -> None:
@@ -148,9 +210,18 @@ class DaskBackend:
                     "install this tree on every worker."
                 )
 
+    def _pause_profiler(self) -> None:
+        """Register :class:`PausedProfiler` on every worker (once per backend)."""
+        from leg_sim.studies.dask_plugins import PausedProfiler
+
+        if self._pause_profiler_wanted and not self._plugin_registered:
+            self.client.register_plugin(PausedProfiler())
+            self._plugin_registered = True
+
     def run(self, trial: Trial, chunks: Sequence[Chunk]) -> Iterator[tuple[int, list[dict]]]:
         from distributed import as_completed
 
+        self._pause_profiler()
         futures = {}
         for index, tasks in chunks:
             f = self.client.submit(
@@ -160,11 +231,18 @@ class DaskBackend:
         try:
             for future in as_completed(futures):
                 yield futures[future], future.result()
-        finally:
-            for future in futures:
-                future.cancel()
+        finally:  # one message for all (the finished ones release their results)
+            self.client.cancel(list(futures))
 
     def close(self) -> None:
+        if self._plugin_registered:
+            from leg_sim.studies.dask_plugins import PausedProfiler
+
+            try:
+                self.client.unregister_worker_plugin(PausedProfiler.name)
+            except (OSError, ValueError, KeyError):
+                pass  # the cluster is gone or never had it: nothing to restore
+            self._plugin_registered = False
         if self._owned:
             self.client.close()
 
@@ -189,6 +267,8 @@ __all__ = [
     "MAX_RETRIES",
     "ProcessPoolBackend",
     "SerialBackend",
+    "ROLLOUT_WORKER_CONFIG",
+    "local_cluster",
     "make_backend",
     "run_chunk",
 ]
