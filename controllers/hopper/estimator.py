@@ -97,6 +97,11 @@ class HipEstimator:
         self._h[0, 0], self._h[0, 6] = 1.0, -1.0
         self._h[1, 1], self._h[1, 7] = 1.0, -1.0
         self._h[2, 2] = self._h[3, 3] = 1.0
+        #: What the compiled stance measurement needs (m): upper, lower length, foot radius.
+        self._lengths = np.array(
+            [leg.upper_length, leg.lower_length, leg.foot_radius], dtype=float
+        )
+        self._y = np.zeros(4)  # the stance measurement, refilled in place
         self.state = np.zeros(_N)
         self.pos = self.state[0:2]
         self.vel = self.state[2:4]
@@ -126,11 +131,6 @@ class HipEstimator:
         self._start_ground = float(start_ground)
         self._touch_time = None
 
-    def _world_accel(self, o) -> np.ndarray:
-        a = np.array(o.accel, dtype=float)
-        a[1] -= self.g
-        return a
-
     def foot_vector(self, o) -> tuple[float, float, float, float]:
         """Hip-to-foot-centre vector (m) and its rate (m/s) from the encoders and rates."""
         lp = self.leg
@@ -149,14 +149,14 @@ class HipEstimator:
 
     def update(self, o) -> None:
         """Predict to ``o.time`` with the IMU, then measure when the foot is down."""
-        acc = self._world_accel(o)
-        dt = float(o.time) - self._t
+        ax, az = o.accel.tolist()  # the IMU's x and z; its z less gravity below
+        t = float(o.time)
+        dt = t - self._t
         if dt > 0.0:
-            self._predict(dt, acc)
-        self._t = float(o.time)
+            self._predict(dt, ax, az - self.g)
+        self._t = t
         tn = self.tuning
         f = o.foot_force
-        t = self._t
         if self._touch_time is not None:  # foot down: measure once it has settled
             if f < tn.touch_off and self.stance:
                 self._touch_time = None
@@ -171,12 +171,12 @@ class HipEstimator:
         if self.stance:
             self._measure(o)
 
-    def _predict(self, dt: float, a: np.ndarray) -> None:
+    def _predict(self, dt: float, ax: float, az: float) -> None:
+        """Advance by ``dt`` (s) with the world-frame specific force less gravity
+        (``ax``, ``az``, m/s^2)."""
         tn = self.tuning
         q = tn.q_stance if self.stance else tn.q_flight
-        kernels.predict(
-            self.state, self.cov, dt, float(a[0]), float(a[1]), q * q, tn.q_bias**2 * dt
-        )
+        kernels.predict(self.state, self.cov, dt, ax, az, q * q, tn.q_bias**2 * dt)
 
     def _touchdown(self, o) -> None:
         """Pin the foot centre: it joins the state as the hip's position plus f(q), as
@@ -210,8 +210,9 @@ class HipEstimator:
         self.cov = p - np.outer(gain, p[7, :])
 
     def _measure(self, o) -> None:
-        fx, fz, fvx, fvz = self.foot_vector(o)
-        r = self.leg.foot_radius
-        rolled = r * (o.knee - o.hip - self._psi0)  # the foot centre's roll since touchdown
-        y = np.array([rolled - fx, -fz, r * (o.knee_rate - o.hip_rate) - fvx, -fvz])
-        kernels.measure(self.state, self.cov, y, self._h, self.r_meas)
+        """The stance measurement (module doc; :meth:`foot_vector` and the foot centre's
+        roll since touchdown, formed in the compiled step)."""
+        kernels.stance_measure(
+            self.state, self.cov, o.joint_pos, o.joint_vel, self._lengths, self._psi0,
+            self._y, self._h, self.r_meas,
+        )  # fmt: skip

@@ -1,6 +1,8 @@
 """The hip Kalman filter's two steps (:mod:`controllers.hopper.estimator`) as compiled
 kernels, in place on the 8-state vector and its covariance: an 8 x 8 filter in NumPy
 spends its time in array calls (~25 us a control call), these take ~2 us.
+:func:`stance_measure` forms the stance measurement from the encoders in the same
+compiled call (the Python arithmetic it replaced, in the same order: the same bits).
 
 State order: hip x, z, vx, vz; accelerometer bias x, z; stance foot centre x, z. Units:
 m, m/s, m/s^2, s. ``tests/test_estimator.py`` checks both against the filter's matrix
@@ -8,6 +10,8 @@ equations written out in NumPy.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -58,3 +62,30 @@ def measure(state, cov, y, hm, r):  # pragma: no cover - compiled
     state += gain @ (y - hm @ state)
     i_kh = np.eye(cov.shape[0]) - gain @ hm
     cov[:, :] = i_kh @ cov @ i_kh.T + gain @ r @ gain.T
+
+
+@njit(cache=True)
+def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  # pragma: no cover
+    """:func:`measure` with the stance measurement formed here: the foot centre rolls on
+    its sphere from the shank pitch ``psi0`` (rad, ``knee - hip`` when it was pinned) and
+    sits at the hip plus the encoders' hip-to-foot-centre vector. ``joint_pos``/``joint_vel``:
+    hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``: upper length,
+    lower length, foot radius (m); ``y`` (4) takes ``(x - fx, z - fz, vx, vz)``."""
+    hip, c1, knee, c2 = joint_pos[0], joint_pos[1], joint_pos[2], joint_pos[3]
+    dhip, dc1, dknee, dc2 = joint_vel[0], joint_vel[1], joint_vel[2], joint_vel[3]
+    foot_r = lengths[2]
+    lu = lengths[0] - c1
+    ll = lengths[1] - foot_r - c2
+    s1, k1 = math.sin(hip), math.cos(hip)
+    s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
+    w = dhip - dknee
+    fx = lu * s1 + ll * s2
+    fz = -lu * k1 - ll * k2
+    fvx = -dc1 * s1 + lu * k1 * dhip - dc2 * s2 + ll * k2 * w
+    fvz = dc1 * k1 + lu * s1 * dhip + dc2 * k2 + ll * s2 * w
+    rolled = foot_r * (knee - hip - psi0)
+    y[0] = rolled - fx
+    y[1] = -fz
+    y[2] = foot_r * (dknee - dhip) - fvx
+    y[3] = -fvz
+    measure(state, cov, y, hm, r)

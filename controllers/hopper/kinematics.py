@@ -45,11 +45,12 @@ class LegKinematics:
     def foot_xz(self, o) -> tuple[float, float]:
         """Sole position from the torso estimate and the joint angles (m)."""
         lp = self.leg
-        hip, upper_comp, knee, lower_comp = o.joint_pos
+        hip, upper_comp, knee, lower_comp = o.joint_pos.tolist()  # Python floats: faster
+        bx, bz = o.body_pos.tolist()
         lu = lp.upper_length - upper_comp
         ll = lp.lower_length - lower_comp
-        x = o.body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
-        z = o.body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
+        x = bx + lu * math.sin(hip) + ll * math.sin(hip - knee)
+        z = bz - lu * math.cos(hip) - ll * math.cos(hip - knee)
         return x, z
 
     def com(self, o) -> tuple[float, float, float, float]:
@@ -73,8 +74,8 @@ class LegKinematics:
         fvz = kvz + lower_rate * cos_l + ll * sin_l * w
         mh, mk, mf = self.masses
         M = mh + mk + mf
-        bx, bz = o.body_pos
-        bvx, bvz = o.body_vel
+        bx, bz = o.body_pos.tolist()
+        bvx, bvz = o.body_vel.tolist()
         return (
             bx + (mk * kx + mf * fx) / M,
             bz + (mk * kz + mf * fz) / M,

@@ -147,7 +147,7 @@ class PhaseController:
             self._on_apex(o, com)  # starting at (or after) an apex: plan this flight now
 
     def act(self, o) -> JointCommand:
-        g = self.gains
+        g = self._gains
         # Fast paths: the long stretches where nothing can change (phase III away from the
         # apex, waiting for touchdown; stance after the thrust ramp, waiting for liftoff).
         ph = self.phase
@@ -182,7 +182,7 @@ class PhaseController:
                 key = (
                     ph,
                     self._fold
-                    if fold_clear(self.planner.terrain_map, self.kinematics, self.gains, o)
+                    if fold_clear(self.planner.terrain_map, self.kinematics, g, o)
                     else 0.0,
                     self._thrust,
                 )
@@ -190,7 +190,7 @@ class PhaseController:
                 key = (ph, math.pi / 2 - self._alpha, self._thrust)
         if key != self._cmd_key:
             self._cmd_key = key
-            set_command(self.cmd, self.gains, ph, key[1], key[2])
+            set_command(self.cmd, g, ph, key[1], key[2])
         spring = self.leg.k1 * (upper_comp + float(o.screw[0]))  # the load on the nut (N)
         self.screw.command(self.cmd, 2, g, float(o.time), spring)
         self.cmd.changed()
@@ -200,7 +200,7 @@ class PhaseController:
         """The phase transitions of this call: touchdown, liftoff (and its plan), apex,
         the swing's IIa -> IIb -> III (sensed joint angles ``hip``, ``knee`` rad; the CoM
         ``com`` where computed, its vertical velocity ``vz`` m/s)."""
-        g = self.gains
+        g = self._gains
         if self.phase != "I" and touching and o.time - self._liftoff_time > g.refractory:
             self._on_touchdown(o)
         elif self.phase == "I" and not touching and self._bottom:
@@ -232,7 +232,8 @@ class PhaseController:
         at the bottom of stance (the slides' compression rate turning negative,
         ``upper_comp``/``lower_comp`` m) from the upper spring's sensed compression there
         (its slide plus the screw's travel), the nut's move re-planned to it."""
-        rate = o.joint_vel[1] + o.joint_vel[3]
+        _, upper_rate, _, lower_rate = o.joint_vel.tolist()  # Python floats: faster
+        rate = upper_rate + lower_rate
         if not self._bottom and self._rate_prev > 0.0 >= rate and upper_comp + lower_comp > 0.005:
             self._bottom = True
             self._thrust_full = self._thrust_for(upper_comp + float(o.screw[0]))
@@ -304,7 +305,7 @@ class PhaseController:
     def _sample_flight(self, o, com) -> None:
         """Add this call's CoM (``com``, or computed when its turn comes) to the flight's
         fit; a foot touching the ground again starts the flight anew."""
-        if o.foot_force > 0.5 * self.gains.touch_force:
+        if o.foot_force > 0.5 * self._gains.touch_force:
             self._flight = FlightEstimate(self.leg.gravity, float(o.time))
         self._sample_in -= 1
         if com is None:
