@@ -98,9 +98,7 @@ class HipEstimator:
         self._h[1, 1], self._h[1, 7] = 1.0, -1.0
         self._h[2, 2] = self._h[3, 3] = 1.0
         #: What the compiled stance measurement needs (m): upper, lower length, foot radius.
-        self._lengths = np.array(
-            [leg.upper_length, leg.lower_length, leg.foot_radius], dtype=float
-        )
+        self._lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius], dtype=float)
         self._y = np.zeros(4)  # the stance measurement, refilled in place
         self.state = np.zeros(_N)
         self.pos = self.state[0:2]

@@ -22,13 +22,27 @@ class FlightEstimate:
     of ``x - vx tau`` and ``z + g tau^2 / 2 - vz0 tau``. ``g`` (m/s^2) is gravity.
     """
 
-    __slots__ = ("g", "t0", "n", "s_t", "s_x", "s_z", "s_vx", "s_vz")
+    __slots__ = (
+        "g",
+        "t0",
+        "n",
+        "s_t",
+        "s_x",
+        "s_z",
+        "s_vx",
+        "s_vz",
+        "s_tt",
+        "s_xx",
+        "s_xt",
+        "s_vv",
+    )
 
     def __init__(self, g: float, t0: float) -> None:
         self.g = g
         self.t0 = t0
         self.n = 0
         self.s_t = self.s_x = self.s_z = self.s_vx = self.s_vz = 0.0
+        self.s_tt = self.s_xx = self.s_xt = self.s_vv = 0.0  # for the samples' scatter
 
     def add(self, t: float, com: tuple[float, float, float, float]) -> None:
         """One CoM sample (x, z, vx, vz) at time ``t`` (s)."""
@@ -40,6 +54,10 @@ class FlightEstimate:
         self.s_z += z + 0.5 * self.g * tau * tau
         self.s_vx += vx
         self.s_vz += vz + self.g * tau
+        self.s_tt += tau * tau
+        self.s_xx += x * x
+        self.s_xt += x * tau
+        self.s_vv += vx * vx
 
     def liftoff_state(self) -> tuple[float, float, float, float]:
         """(x, z, vx, vz) at ``t0`` fitted to the samples (NaN without samples)."""
@@ -57,3 +75,23 @@ class FlightEstimate:
         x0, z0, vx, vz = self.liftoff_state()
         tau = max(0.0, vz) / self.g
         return self.t0 + tau, x0 + vx * tau, z0 + vz * tau - 0.5 * self.g * tau * tau, vx
+
+    def foothold_sd(self, fall: float) -> float:
+        """The sd (m) of a foothold planned from this fit's apex and landing ``fall`` (s)
+        after it: from the samples' own scatter (``x - vx tau`` about its mean, ``vx``
+        about its mean; white sensor noise), the fitted position's error plus the fitted
+        speed's over the time from the samples' mean to the touchdown, each ``sqrt(n)``
+        smaller than one sample's. 0 with fewer than 3 samples."""
+        n = self.n
+        if n < 3:
+            return 0.0
+        vx = self.s_vx / n
+        mean_t = self.s_t / n
+        var_v = max(0.0, self.s_vv / n - vx * vx) * n / (n - 1)
+        # x - vx tau: its mean square about its mean, from the sums
+        mean_r = self.s_x / n - vx * mean_t
+        mean_rr = self.s_xx / n - 2.0 * vx * self.s_xt / n + vx * vx * self.s_tt / n
+        var_x = max(0.0, mean_rr - mean_r * mean_r) * n / (n - 1)
+        t_apex = max(0.0, self.s_vz / n) / self.g
+        lever = t_apex - mean_t + max(0.0, fall)
+        return math.sqrt((var_x + var_v * lever * lever) / n)

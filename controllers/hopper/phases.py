@@ -335,6 +335,10 @@ class PhaseController:
             prev.measured_speed = v
             self._pending = None
         y = z - self._ground
+        if fl is not None and fl.n >= MIN_FLIGHT_SAMPLES:
+            # The sensed state's noise, from this flight's samples: the margin the plans
+            # keep off the nosings grows with it (FootholdPlanner.nosing_margin).
+            self.planner.set_foothold_sd(fl.foothold_sd(self._fall_time(y)))
         if not self._planned:  # no liftoff plan (the start): plan from this apex
             self._plan_from(x, y, v, o)
             return
@@ -353,6 +357,15 @@ class PhaseController:
             self._plan_from(x, y, v, o)
             self._current.phases = phases
             self._current.replanned = True
+
+    def _fall_time(self, y: float) -> float:
+        """Time (s) from an apex ``y`` (m above the current ground) to the touchdown of the
+        current plan (its landing ground and angle)."""
+        drop = y - self.leg.l0 * math.sin(self._alpha)
+        rec = self._current
+        if rec is not None:
+            drop -= rec.landing_ground - self._ground
+        return math.sqrt(2.0 * max(drop, 0.0) / self.leg.gravity)
 
     def _on_liftoff(self, o) -> None:
         """First ballistic tick after liftoff: the coming apex is known exactly (the CoM

@@ -47,3 +47,11 @@ ENERGY_SHARE = 0.9
 #: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
 #: every foothold found does, the planner falls back to a foothold behind the hip.
 STALL_SPEED = 0.1
+#: The nosing margin under a noisy state estimate: the foothold's estimated sd
+#: (:meth:`controllers.hopper.flight_estimate.FlightEstimate.foothold_sd`) times this many,
+#: less MARGIN_SLACK (the margin's own room for that much error), is added to the gains'
+#: nosing margin. With 2 cm / 0.1 m/s white noise on the sensed state the foothold's sd is
+#: about 1 cm, and a foothold planned 6 cm before an up-riser could land 5 cm before it,
+#: where the shank sweeping over the foot in stance meets the nosing.
+MARGIN_SDS = 3.0
+MARGIN_SLACK = 0.01

@@ -23,6 +23,8 @@ from controllers.stairs.energy import StanceEnergy
 from controllers.stairs.params import (
     BACKWARD_BRAKE_REACH,
     HOP_IN_PLACE_ALPHA,
+    MARGIN_SDS,
+    MARGIN_SLACK,
     RAIBERT_GAIN,
     SAFE_ALPHA_MAX,
     SAFE_SPEED_MISS,
@@ -52,6 +54,7 @@ class FootholdPlanner:
         self.energy = StanceEnergy(leg, template, calibration)
         self.terrain_map: TerrainMap | None = None
         self.stairs: StairsSearch | None = None
+        self.foothold_sd = 0.0  #: the estimated sd (m) of where a planned foot lands
         self._fit_h = 0.0  #: the height offset (m) the plan being made aims with
         self._fit_v = 0.0  #: and its speed offset (m/s)
 
@@ -65,6 +68,20 @@ class FootholdPlanner:
         self._gains = gains
         if self.terrain_map is not None:
             self.stairs = StairsSearch(self.terrain_map, self.energy, self.leg, gains)
+            self.set_foothold_sd(self.foothold_sd)
+
+    def nosing_margin(self) -> float:
+        """The nosing margin (m) the plans keep: the gains', plus :data:`MARGIN_SDS` sd of
+        the foothold less :data:`MARGIN_SLACK` when that is more (a noisy state estimate)."""
+        extra = MARGIN_SDS * self.foothold_sd - MARGIN_SLACK
+        return self.gains.nosing_margin + (extra if extra > 0.0 else 0.0)
+
+    def set_foothold_sd(self, sd: float) -> None:
+        """The sd (m) of where a planned foot lands, from the state estimate's noise: the
+        plans from now on keep :meth:`nosing_margin` off the stair edges."""
+        self.foothold_sd = float(sd) if math.isfinite(sd) and sd > 0.0 else 0.0
+        if self.stairs is not None:
+            self.stairs.set_margin(self.nosing_margin())
 
     def reset(self, terrain) -> None:
         """Start a run on the course map ``terrain(x)`` (m; None: blind)."""
@@ -73,6 +90,7 @@ class FootholdPlanner:
             return
         self.terrain_map = TerrainMap(terrain, self.edges)
         self.stairs = StairsSearch(self.terrain_map, self.energy, self.leg, self.gains)
+        self.set_foothold_sd(0.0)
 
     def target_speed(self, x: float) -> float:
         """Target apex speed (m/s) at ``x`` (less on and before stairs)."""

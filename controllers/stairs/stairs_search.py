@@ -77,8 +77,15 @@ class StairsSearch:
             approach_span=APPROACH_SPAN,
             approach_reserve=APPROACH_RESERVE,
         )
+        self.margin = float(g.nosing_margin)  #: the nosing margin in use (m)
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
         self.opts_down = np.array(STAIR_APEX_DOWN, dtype=float)
+
+    def set_margin(self, margin: float) -> None:
+        """Keep footholds ``margin`` (m) off the stair edges from now on (the gains' nosing
+        margin, or more under a noisy state estimate)."""
+        self.margin = float(margin)
+        self.params[ss.P_NOSING_MARGIN] = self.margin
 
     def target_speed(self, x: float) -> float:
         """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
@@ -110,11 +117,12 @@ class StairsSearch:
 
     def foothold_ok(self, fx: float, alpha: float, ground: float, apex) -> bool:
         """Is the foothold ``fx`` (m) on ``ground`` (m) at ``alpha`` (rad) safe from the apex
-        ``(x, z, vx)``? (:func:`controllers.stairs.map_queries.foothold_ok`)"""
+        ``(x, z, vx)``, :attr:`margin` off the edges?
+        (:func:`controllers.stairs.map_queries.foothold_ok`)"""
         tm, g = self.terrain_map, self.gains
         return mq.foothold_ok(
             float(fx), float(alpha), float(ground), float(apex[0]), float(apex[1]),
-            float(apex[2]), tm.edges, tm.sides, g.nosing_margin, g.leg_clearance,
+            float(apex[2]), tm.edges, tm.sides, self.margin, g.leg_clearance,
             float(self.leg.l0), float(self.leg.gravity),
         )  # fmt: skip
 
