@@ -4,7 +4,10 @@ noise and template parameter errors, with every failure's cause.
 Usage::
 
     python scripts/robustness.py --out out/robustness [--trials 100] [--seed 0]
-                                 [--studies stairs,rough,noise,params]
+                                 [--studies stairs,rough,noise,params] [--levels LABELS]
+
+One row alone, with more trials: ``--studies noise --levels sx0.02_sv0.1 --trials 1000``
+(trial i is the same course and seed whatever the trial count).
 
 Studies (each ``--trials`` seeded trials; success = the hop run's status "completed"):
 
@@ -52,11 +55,27 @@ from leg_sim.commands.studies.robustness import (  # noqa: F401  (re-exported fo
 from leg_sim.commands.studies.robustness import summarize_records as summarize
 
 
-def trials(study: str, n: int, seed: int):
-    """(level label, level dict, trial index, course spec) of every trial of ``study``."""
+def trials(study: str, n: int, seed: int, only: set[str] | None = None):
+    """(level label, level dict, trial index, course spec) of every trial of ``study``
+    (of its levels labelled in ``only`` when given)."""
     for label, level in levels(study):
+        if only is not None and label not in only:
+            continue
         for i in range(n):
             yield label, level, i, course_for(study, seed, i)
+
+
+def _parse_levels(text: str | None, studies: list[str]) -> set[str] | None:
+    """``--levels``: labels of levels of the chosen studies (None: every level)."""
+    from leg_sim.validation import InputError
+
+    if text is None:
+        return None
+    known = {label for s in studies for label, _ in levels(s)}
+    only = {t.strip() for t in text.split(",") if t.strip()}
+    if not only or only - known:
+        raise InputError(f"--levels must name some of {', '.join(sorted(known))}, got {text!r}.")
+    return only
 
 
 def _append_line(path: Path, obj: dict) -> None:
@@ -78,6 +97,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--seed", type=int, default=0, help="course seed (and sensor-noise seed base)")
     ap.add_argument("--studies", default=",".join(STUDIES), help="comma-separated subset")
     ap.add_argument("--max-time", type=float, default=None, help="simulated time limit per run, s")
+    ap.add_argument(
+        "--levels", default=None, help="comma-separated level labels to run (default: all)"
+    )
     args = ap.parse_args(argv)
     try:
         n = check_int("--trials", args.trials, lo=1, hi=100_000)
@@ -85,6 +107,7 @@ def main(argv=None) -> dict:
         if args.max_time is not None:
             check_real("--max-time", args.max_time, lo=0.0, lo_open=True, hi=1e4)
         studies = parse_studies(args.studies)
+        only = _parse_levels(args.levels, studies)
         args.out.mkdir(parents=True, exist_ok=True)
         jsonl = args.out / "trials.jsonl"
         jsonl.write_text("")  # a fresh run; every finished trial is appended
@@ -95,7 +118,7 @@ def main(argv=None) -> dict:
     records: list[dict] = []
     summary: dict = {}
     t_start = time.perf_counter()
-    todo = [(s, *t) for s in studies for t in trials(s, n, seed)]
+    todo = [(s, *t) for s in studies for t in trials(s, n, seed, only)]
     for k, (study, label, level, i, spec) in enumerate(todo):
         t0 = time.perf_counter()
         res = run_trial(spec, level, seed=seed + i, max_time=args.max_time)

@@ -185,6 +185,28 @@ def test_robustness_script_refuses_bad_flags(tmp_path):
     assert p.returncode == 2 and "--trials" in one_error_line(p.stderr)
 
 
+def test_robustness_script_runs_one_level_alone(tmp_path):
+    out = tmp_path / "row"
+    p = subprocess.run(
+        [sys.executable, "scripts/robustness.py", "--out", str(out), "--trials", "2",
+         "--studies", "noise", "--levels", "sx0.02_sv0.1", "--max-time", "1"],
+        capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1],
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr[-2000:]
+    recs = [json.loads(ln) for ln in (out / "trials.jsonl").read_text().splitlines()]
+    assert [(r["level"], r["trial"]) for r in recs] == [("sx0.02_sv0.1", 0), ("sx0.02_sv0.1", 1)]
+
+
+def test_robustness_script_refuses_an_unknown_level(tmp_path):
+    p = subprocess.run(
+        [sys.executable, "scripts/robustness.py", "--out", str(tmp_path), "--studies", "noise",
+         "--levels", "sx1"],
+        capture_output=True, text=True, timeout=60, cwd=Path(__file__).resolve().parents[1],
+    )  # fmt: skip
+    line = one_error_line(p.stderr)
+    assert p.returncode == 2 and "--levels" in line and "sx0.02_sv0.1" in line
+
+
 def test_demo_out_that_is_a_file_is_named_as_the_flag(tmp_path):
     f = tmp_path / "file.txt"
     f.write_text("x")

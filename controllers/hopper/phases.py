@@ -105,8 +105,6 @@ class PhaseController:
         self._gains = gains
         self.planner.gains = gains
 
-    # ----------------------------------------------------------------- helpers
-
     # ----------------------------------------------------------------- protocol
     def reset(self, o) -> None:
         self.phase = "III" if o.foot_force < self.gains.touch_force else "I"
@@ -277,7 +275,7 @@ class PhaseController:
         self._bottom_compression = math.nan
         # The stance energy the template asked for and the loss estimates the calibrated
         # stance model reads (at the sensed touchdown speed and angle).
-        self._energy = self._template_energy
+        self._energy = self._current.energy_input if self._current is not None else 0.0
         self._impact, self._damping = self.losses.losses(v, alpha_meas)
         rec = self._current
         self._plan_screw(o, rec, alpha_meas)
@@ -297,10 +295,6 @@ class PhaseController:
             args = (self._energy, self._impact, self._damping)
             f = touchdown_thrust(self.calibration, self.leg, self.template, rec, alpha, *args)
         self.screw.plan_stance(float(o.time), f / self.leg.k1, -float(o.body_vel[1]))
-
-    @property
-    def _template_energy(self) -> float:
-        return self._current.energy_input if self._current is not None else 0.0
 
     def _sample_flight(self, o, com) -> None:
         """Add this call's CoM (``com``, or computed when its turn comes) to the flight's
@@ -322,7 +316,8 @@ class PhaseController:
         (the hip x: the fitted CoM x less the leg's CoM offset now), else this sample."""
         self._sampling = False
         fl = self._flight
-        if fl is not None and fl.n >= MIN_FLIGHT_SAMPLES:
+        fitted = fl is not None and fl.n >= MIN_FLIGHT_SAMPLES
+        if fitted:
             _, cx, cz, cvx = fl.apex()
             x = cx - (com[0] - float(o.body_pos[0]))
         else:
@@ -335,10 +330,9 @@ class PhaseController:
             prev.measured_speed = v
             self._pending = None
         y = z - self._ground
-        if fl is not None and fl.n >= MIN_FLIGHT_SAMPLES:
-            # The sensed state's noise, from this flight's samples: the margin the plans
-            # keep off the nosings grows with it (FootholdPlanner.nosing_margin).
-            self.planner.set_foothold_sd(fl.foothold_sd(self._fall_time(y)))
+        if fitted and self._current is not None:  # the samples' noise widens the margin
+            fall = self._current.fall_time(y, self._ground, self.leg.l0, self.leg.gravity)
+            self.planner.set_foothold_sd(fl.foothold_sd(fall))  # (planner.nosing_margin)
         if not self._planned:  # no liftoff plan (the start): plan from this apex
             self._plan_from(x, y, v, o)
             return
@@ -357,15 +351,6 @@ class PhaseController:
             self._plan_from(x, y, v, o)
             self._current.phases = phases
             self._current.replanned = True
-
-    def _fall_time(self, y: float) -> float:
-        """Time (s) from an apex ``y`` (m above the current ground) to the touchdown of the
-        current plan (its landing ground and angle)."""
-        drop = y - self.leg.l0 * math.sin(self._alpha)
-        rec = self._current
-        if rec is not None:
-            drop -= rec.landing_ground - self._ground
-        return math.sqrt(2.0 * max(drop, 0.0) / self.leg.gravity)
 
     def _on_liftoff(self, o) -> None:
         """First ballistic tick after liftoff: the coming apex is known exactly (the CoM

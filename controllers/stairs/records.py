@@ -46,3 +46,10 @@ class HopRecord:
     delivered_energy: float = math.nan
     model_energy: float = math.nan  #: the calibrated model's estimate of it (J)
     phases: list[str] = field(default_factory=list)
+
+    def fall_time(self, apex: float, ground: float, l0: float, gravity: float) -> float:
+        """Time (s) from an apex ``apex`` (m above ``ground``, m) to this plan's touchdown
+        (its landing ground and angle, the straight leg ``l0`` m long; ``gravity`` m/s^2)."""
+        drop = apex - l0 * math.sin(self.alpha)
+        drop -= self.landing_ground - ground
+        return math.sqrt(2.0 * max(drop, 0.0) / gravity)
