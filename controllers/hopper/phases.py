@@ -332,7 +332,7 @@ class PhaseController:
         y = z - self._ground
         if fitted and self._current is not None:  # the samples' noise widens the margin
             fall = self._current.fall_time(y, self._ground, self.leg.l0, self.leg.gravity)
-            self.planner.set_foothold_sd(fl.foothold_sd(fall))  # (planner.nosing_margin)
+            self.planner.set_foothold_sd(fl.foothold_sd(fall))  # (planner.preferred_margin)
         if not self._planned:  # no liftoff plan (the start): plan from this apex
             self._plan_from(x, y, v, o)
             return

@@ -47,11 +47,16 @@ ENERGY_SHARE = 0.9
 #: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
 #: every foothold found does, the planner falls back to a foothold behind the hip.
 STALL_SPEED = 0.1
-#: The nosing margin under a noisy state estimate: the foothold's estimated sd
-#: (:meth:`controllers.hopper.flight_estimate.FlightEstimate.foothold_sd`) times this many,
-#: less MARGIN_SLACK (the margin's own room for that much error), is added to the gains'
-#: nosing margin. With 2 cm / 0.1 m/s white noise on the sensed state the foothold's sd is
-#: about 1 cm, and a foothold planned 6 cm before an up-riser could land 5 cm before it,
-#: where the shank sweeping over the foot in stance meets the nosing.
+#: The preferred margin under a noisy state estimate: footholds closer to an edge than
+#: the gains' nosing margin plus MARGIN_SDS sd of the foothold
+#: (:meth:`controllers.hopper.flight_estimate.FlightEstimate.foothold_sd`) less
+#: MARGIN_SLACK (the nosing margin's own room for error) score PREFERRED_WEIGHT per m
+#: closer (:func:`controllers.stairs.search.edge_cost`), so the plans prefer the tread's
+#: middle; the nosing margin itself stays (a hard margin that grew with the noise left
+#: the narrow treads too few footholds: the fallbacks then failed more often). With
+#: 2 cm / 0.1 m/s white noise on the sensed state the foothold's sd is about 1 cm, and a
+#: foothold planned 6 cm before an up-riser could land 5 cm before it, where the shank
+#: sweeping over the foot in stance meets the nosing.
 MARGIN_SDS = 3.0
 MARGIN_SLACK = 0.01
+PREFERRED_WEIGHT = 40.0

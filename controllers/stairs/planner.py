@@ -70,18 +70,19 @@ class FootholdPlanner:
             self.stairs = StairsSearch(self.terrain_map, self.energy, self.leg, gains)
             self.set_foothold_sd(self.foothold_sd)
 
-    def nosing_margin(self) -> float:
-        """The nosing margin (m) the plans keep: the gains', plus :data:`MARGIN_SDS` sd of
-        the foothold less :data:`MARGIN_SLACK` when that is more (a noisy state estimate)."""
+    def preferred_margin(self) -> float:
+        """The margin (m) off the stair edges the stairs plans prefer: the gains' nosing
+        margin, plus :data:`MARGIN_SDS` sd of the foothold less :data:`MARGIN_SLACK` when
+        that is more (a noisy state estimate; :func:`controllers.stairs.search.edge_cost`)."""
         extra = MARGIN_SDS * self.foothold_sd - MARGIN_SLACK
         return self.gains.nosing_margin + (extra if extra > 0.0 else 0.0)
 
     def set_foothold_sd(self, sd: float) -> None:
         """The sd (m) of where a planned foot lands, from the state estimate's noise: the
-        plans from now on keep :meth:`nosing_margin` off the stair edges."""
+        plans from now on prefer :meth:`preferred_margin` off the stair edges."""
         self.foothold_sd = float(sd) if math.isfinite(sd) and sd > 0.0 else 0.0
         if self.stairs is not None:
-            self.stairs.set_margin(self.nosing_margin())
+            self.stairs.set_preferred_margin(self.preferred_margin())
 
     def reset(self, terrain) -> None:
         """Start a run on the course map ``terrain(x)`` (m; None: blind)."""

@@ -47,6 +47,8 @@ SEARCH_PARAMS = (
     "next_rise_span",
     "approach_span",
     "approach_reserve",
+    "preferred_margin",
+    "preferred_weight",
 )
 (
     P_TARGET_APEX,
@@ -58,6 +60,8 @@ SEARCH_PARAMS = (
     P_NEXT_RISE_SPAN,
     P_APPROACH_SPAN,
     P_APPROACH_RESERVE,
+    P_PREFERRED_MARGIN,
+    P_PREFERRED_WEIGHT,
 ) = range(len(en.ENERGY_PARAMS), len(en.ENERGY_PARAMS) + len(SEARCH_PARAMS))
 #: Spacing (m) of the height samples ahead of the apex that find the level treads, and
 #: the first one's distance ahead (m).
@@ -148,13 +152,25 @@ def rise_after(xf, lvl, p, t_table, run_end, step_index, steps, known_x, known_h
 
 
 @njit(cache=True)
-def _score(speed, fit_speed, vt, v, dist, need, lim, yt, ta):
+def edge_cost(dist, p):
+    """The score's term for a foothold ``dist`` (m) off the nearest edge: 3 per m closer
+    than 0.1 m, plus ``preferred_weight`` per m inside the preferred margin when that is
+    wider than the nosing margin (a noisy state estimate: the tread's middle is safer)."""
+    cost = 3.0 * max(0.0, 0.1 - dist)
+    if p[P_PREFERRED_MARGIN] > p[P_NOSING_MARGIN]:
+        cost += p[P_PREFERRED_WEIGHT] * max(0.0, p[P_PREFERRED_MARGIN] - dist)
+    return cost
+
+
+@njit(cache=True)
+def _score(speed, fit_speed, vt, v, edge, need, lim, yt, ta):
     """The candidate's score (lower is better): next speed near the target ``vt`` and not
-    far from this one ``v`` (m/s), the foothold away from the edges (``dist`` m), the
-    thrust's ``need`` well within its limit ``lim`` (J), a low apex target ``yt`` (m)."""
+    far from this one ``v`` (m/s), the foothold away from the edges (``edge``: its
+    :func:`edge_cost`), the thrust's ``need`` well within its limit ``lim`` (J), a low apex
+    target ``yt`` (m)."""
     return (
         abs(speed + fit_speed - vt)
-        + 3.0 * max(0.0, 0.1 - dist)
+        + edge
         + 0.5 * max(0.0, abs(need) / max(lim, 1e-9) - 0.5)
         + 0.3 * max(0.0, yt - ta)
         + 1.0 * max(0.0, abs(speed + fit_speed - v) - 0.15)
@@ -226,7 +242,7 @@ def _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, r
     ta = p[P_TARGET_APEX]
     h = lvl - base
     parts = en.energy_estimate(y, v, a, h, p)
-    edge_term = 3.0 * max(0.0, 0.1 - dist)
+    edge_term = edge_cost(dist, p)
     have_bottom = False  # flight + compression of this foothold, once for all options
     # (a placeholder of the right type for numba: y0 <= 0 returns at once)
     bottom = apex_map_bottom(-1.0, 0.0, a, h, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -251,7 +267,7 @@ def _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, r
         need, lim = en.stance_need(y, v, a, h, e, r[R_BOTTOM_LENGTH], p)
         if abs(need) > share * lim:
             continue
-        score = _score(r[R_SPEED], fit_speed, vt, v, dist, need, lim, yt, ta)
+        score = _score(r[R_SPEED], fit_speed, vt, v, edge_term, need, lim, yt, ta)
         if math.isnan(score):
             continue  # a template step without a speed is no candidate
         if bounded:
@@ -322,7 +338,7 @@ def stair_search(x, y, v, base, fine, energy_share, bounded, bound, keep, vt, fi
             if not d_near - 1e-9 <= d <= d_far + 1e-9:
                 continue
             dist = mq.edge_distance(xf, edges) if edges.size else 1.0
-            edge_term = 3.0 * max(0.0, 0.1 - dist)
+            edge_term = edge_cost(dist, p)
             if bounded and edge_term >= st[2]:
                 continue
             known, rise, down = rise_after(

@@ -21,6 +21,7 @@ from controllers.stairs.params import (
     LOOKAHEAD_CANDIDATES,
     MAX_RISE_PER_HOP,
     NEXT_RISE_SPAN,
+    PREFERRED_WEIGHT,
     STAIR_ALPHA_MAX,
     STAIR_ALPHA_MIN,
     STAIR_APEX_DOWN,
@@ -76,16 +77,16 @@ class StairsSearch:
             next_rise_span=NEXT_RISE_SPAN,
             approach_span=APPROACH_SPAN,
             approach_reserve=APPROACH_RESERVE,
+            preferred_margin=g.nosing_margin,
+            preferred_weight=PREFERRED_WEIGHT,
         )
-        self.margin = float(g.nosing_margin)  #: the nosing margin in use (m)
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
         self.opts_down = np.array(STAIR_APEX_DOWN, dtype=float)
 
-    def set_margin(self, margin: float) -> None:
-        """Keep footholds ``margin`` (m) off the stair edges from now on (the gains' nosing
-        margin, or more under a noisy state estimate)."""
-        self.margin = float(margin)
-        self.params[ss.P_NOSING_MARGIN] = self.margin
+    def set_preferred_margin(self, margin: float) -> None:
+        """Prefer footholds ``margin`` (m) off the stair edges from now on (the score's
+        :func:`controllers.stairs.search.edge_cost`; the nosing margin stays the gains')."""
+        self.params[ss.P_PREFERRED_MARGIN] = float(margin)
 
     def target_speed(self, x: float) -> float:
         """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
@@ -117,12 +118,11 @@ class StairsSearch:
 
     def foothold_ok(self, fx: float, alpha: float, ground: float, apex) -> bool:
         """Is the foothold ``fx`` (m) on ``ground`` (m) at ``alpha`` (rad) safe from the apex
-        ``(x, z, vx)``, :attr:`margin` off the edges?
-        (:func:`controllers.stairs.map_queries.foothold_ok`)"""
+        ``(x, z, vx)``? (:func:`controllers.stairs.map_queries.foothold_ok`)"""
         tm, g = self.terrain_map, self.gains
         return mq.foothold_ok(
             float(fx), float(alpha), float(ground), float(apex[0]), float(apex[1]),
-            float(apex[2]), tm.edges, tm.sides, self.margin, g.leg_clearance,
+            float(apex[2]), tm.edges, tm.sides, g.nosing_margin, g.leg_clearance,
             float(self.leg.l0), float(self.leg.gravity),
         )  # fmt: skip
 
