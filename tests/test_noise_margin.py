@@ -1,7 +1,8 @@
-"""The nosing margin under a noisy state estimate: each flight's CoM samples tell the
-controller how noisy its sensed state is (controllers.hopper.flight_estimate), and the
-stairs planner keeps its footholds further off the edges by that much
-(controllers.stairs.planner.FootholdPlanner.nosing_margin)."""
+"""Footholds under a noisy state estimate: each flight's CoM samples tell the controller
+how noisy its sensed state is (controllers.hopper.flight_estimate), and the stairs
+planner then prefers footholds further off the edges, the tread's middle
+(controllers.stairs.planner.FootholdPlanner.preferred_margin); the nosing margin itself
+stays the gains'."""
 
 from __future__ import annotations
 
@@ -51,37 +52,47 @@ def planner():
     return hop("stairs_human", speed=1.0, max_time=0.05).controller.planner
 
 
-def test_the_margin_is_the_gains_until_the_foothold_error_exceeds_its_slack(planner):
+def test_the_preferred_margin_is_the_gains_until_the_foothold_error_exceeds_its_slack(planner):
     gains = planner.gains.nosing_margin
     planner.set_foothold_sd(MARGIN_SLACK / MARGIN_SDS)
-    assert planner.nosing_margin() == gains
+    assert planner.preferred_margin() == gains
     planner.set_foothold_sd(0.01)
-    assert planner.nosing_margin() == pytest.approx(gains + MARGIN_SDS * 0.01 - MARGIN_SLACK)
-    planner.set_foothold_sd(math.nan)  # no estimate: no extra margin
-    assert planner.nosing_margin() == gains
+    assert planner.preferred_margin() == pytest.approx(gains + MARGIN_SDS * 0.01 - MARGIN_SLACK)
+    planner.set_foothold_sd(math.nan)  # no estimate: nothing preferred beyond the margin
+    assert planner.preferred_margin() == gains
 
 
-@pytest.mark.parametrize("sd", [0.0, 0.01, 0.015])
-def test_a_stair_plan_keeps_the_widened_margin_off_every_edge(planner, sd):
+def _climb_edge_distances(planner, sd: float) -> list[float]:
+    """Edge distance (m) of the planned footholds from apexes over the first treads."""
     planner.set_foothold_sd(sd)
     try:
         fit = type("Fit", (), {"height": 0.0, "speed": 0.0})()
-        for k in range(5):  # apexes over the first treads of the climb
-            x = 2.45 + 0.28 * k
-            rec = planner.plan(x, 1.25, 0.5, 0.0, k * RISE, fit)
-            dist = planner.terrain_map.edge_distance(rec.predicted_foothold_x)
-            assert dist >= planner.nosing_margin() - 1e-9, (k, rec.message)
+        out = []
+        for k in range(5):
+            rec = planner.plan(2.45 + 0.28 * k, 1.25, 0.5, 0.0, k * RISE, fit)
+            assert "stairs" in rec.message, rec.message
+            out.append(planner.terrain_map.edge_distance(rec.predicted_foothold_x))
+        return out
     finally:
         planner.set_foothold_sd(0.0)
 
 
-def test_sensor_noise_widens_the_margin_and_the_default_noise_does_not():
+def test_a_noisy_estimate_moves_the_stair_footholds_toward_the_treads_middle(planner):
+    quiet = _climb_edge_distances(planner, 0.0)
+    noisy = _climb_edge_distances(planner, 0.015)  # preferred margin 9.5 cm
+    margin = planner.gains.nosing_margin
+    assert min(quiet) >= margin - 1e-9 and min(noisy) >= margin - 1e-9
+    assert all(n >= q - 1e-9 for q, n in zip(quiet, noisy, strict=True))
+    assert sum(noisy) > sum(quiet) + 0.02  # on the climb's 28 cm treads: >= 2 cm further
+
+
+def test_sensor_noise_widens_the_preferred_margin_and_the_default_noise_does_not():
     quiet = hop("stairs_human", speed=1.0, max_time=4.0).controller.planner
-    assert quiet.nosing_margin() == quiet.gains.nosing_margin
+    assert quiet.preferred_margin() == quiet.gains.nosing_margin
     noisy = hop(
         "stairs_human",
         speed=1.0,
         max_time=4.0,
         config_overrides={"noise_length": 0.02, "noise_rate": 0.1},
     ).controller.planner
-    assert noisy.nosing_margin() > noisy.gains.nosing_margin + 0.005
+    assert noisy.preferred_margin() > noisy.gains.nosing_margin + 0.005
