@@ -263,3 +263,40 @@ def test_the_compiled_filter_steps_are_the_filters_matrix_equations():
     i_kh = np.eye(8) - k @ hm
     np.testing.assert_allclose(state, state0 + k @ (y - hm @ state0), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(cov, i_kh @ cov0 @ i_kh.T + k @ r @ k.T, rtol=1e-9, atol=1e-12)
+
+
+def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit():
+    """stance_measure forms (x - fx, z - fz, vx, vz) from the encoders as foot_vector and
+    the foot's roll do in Python, and updates as measure does: the same bits."""
+    from types import SimpleNamespace
+
+    from controllers.hopper import estimator_kernels as kernels
+    from controllers.hopper.estimator import HipEstimator
+    from leg_sim.physics import build_scene, leg_params
+
+    leg = leg_params(build_scene("flat"))
+    est = HipEstimator(leg)
+    rng = np.random.default_rng(3)
+    a = rng.standard_normal((8, 8))
+    cov0, state0 = a @ a.T + 8 * np.eye(8), rng.standard_normal(8)
+    hm = np.zeros((4, 8))
+    hm[0, 0], hm[0, 6], hm[1, 1], hm[1, 7], hm[2, 2], hm[3, 3] = 1, -1, 1, -1, 1, 1
+    rm = np.diag([1e-6, 1e-6, 4e-4, 4e-4])
+    for _ in range(20):
+        o = SimpleNamespace(
+            joint_pos=np.array([0.3, 0.01, 0.2, 0.005]) + 0.1 * rng.standard_normal(4),
+            joint_vel=rng.standard_normal(4),
+        )
+        psi0 = float(rng.standard_normal())
+        fx, fz, fvx, fvz = est.foot_vector(o)
+        hip, _, knee, _ = o.joint_pos.tolist()
+        dhip, _, dknee, _ = o.joint_vel.tolist()
+        r = leg.foot_radius
+        y = np.array([r * (knee - hip - psi0) - fx, -fz, r * (dknee - dhip) - fvx, -fvz])
+        want_s, want_c = state0.copy(), cov0.copy()
+        kernels.measure(want_s, want_c, y, hm, rm)
+        got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
+        lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius])
+        kernels.stance_measure(got_s, got_c, o.joint_pos, o.joint_vel, lengths, psi0, got_y, hm, rm)
+        assert got_y.tolist() == y.tolist()
+        assert got_s.tolist() == want_s.tolist() and got_c.tolist() == want_c.tolist()
