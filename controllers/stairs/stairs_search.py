@@ -21,6 +21,7 @@ from controllers.stairs.params import (
     LOOKAHEAD_CANDIDATES,
     MAX_RISE_PER_HOP,
     NEXT_RISE_SPAN,
+    PREFERRED_WEIGHT,
     STAIR_ALPHA_MAX,
     STAIR_ALPHA_MIN,
     STAIR_APEX_DOWN,
@@ -76,9 +77,16 @@ class StairsSearch:
             next_rise_span=NEXT_RISE_SPAN,
             approach_span=APPROACH_SPAN,
             approach_reserve=APPROACH_RESERVE,
+            preferred_margin=g.nosing_margin,
+            preferred_weight=PREFERRED_WEIGHT,
         )
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
         self.opts_down = np.array(STAIR_APEX_DOWN, dtype=float)
+
+    def set_preferred_margin(self, margin: float) -> None:
+        """Prefer footholds ``margin`` (m) off the stair edges from now on (the score's
+        :func:`controllers.stairs.search.edge_cost`; the nosing margin stays the gains')."""
+        self.params[ss.P_PREFERRED_MARGIN] = float(margin)
 
     def target_speed(self, x: float) -> float:
         """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
