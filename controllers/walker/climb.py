@@ -65,6 +65,8 @@ class VirtualGround:
         self.retract_time = retract_time
         self.terrain = None
         self.feet: list[tuple[float, float]] = []
+        #: The next foothold (m) aimed at (a foothold planner's), or None: a step on.
+        self.planned: float | None = None
         self.foot_height = [0.0, 0.0]
         self._lift = [(-math.inf, 0.0), (-math.inf, 0.0)]  # (time s, offset m) at liftoff
         self._line: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -92,12 +94,43 @@ class VirtualGround:
             self.step += 0.3 * (foot_x - last - self.step)
         self.feet = [*self.feet[1 - KEPT :], (foot_x, self._height(foot_x))]
         self.foot_height[i] = self.feet[-1][1]
+        self.planned = None
+        self._line = None
+
+    def aim(self, foot_x: float) -> None:
+        """The next foothold is aimed at ``foot_x`` (m): the virtual ground is planned
+        over it (the later ones a step length on from it)."""
+        self.planned = foot_x
         self._line = None
 
     def lift_off(self, i: int, time: float) -> None:
         """Leg ``i`` lifted at ``time`` (s): from its last offset its nut moves to the
         swing's."""
         self._lift[i] = (time, self.last_offset[i])
+
+    def riser_ahead(self, foot_x: float, reach: float, rise: float) -> bool:
+        """Whether the map's ground rises above the sole at ``foot_x`` (m) by more than
+        ``rise`` (m) within ``reach`` (m) ahead of it: a riser the lifting foot could
+        strike as it swings forward (False without a map)."""
+        if self.terrain is None:
+            return False
+        here = self._height(foot_x)
+        ahead = np.linspace(foot_x, foot_x + reach, 26)
+        return max(self._height(float(x)) for x in ahead) > here + rise
+
+    def last_riser(self, x0: float, x1: float, rise: float) -> float | None:
+        """The x (m) of the last riser (the map's ground stepping up by more than
+        ``rise`` m within 1 cm) between ``x0`` and ``x1`` (m); None if none or no map."""
+        if self.terrain is None or x1 <= x0:
+            return None
+        xs = np.arange(x0, x1 + 0.01, 0.01)
+        h = np.array([self._height(float(x)) for x in xs])
+        up = np.flatnonzero(np.diff(h) > rise)
+        return float(0.5 * (xs[up[-1]] + xs[up[-1] + 1])) if len(up) else None
+
+    def next_foothold(self) -> float:
+        """The x (m) of the next foothold predicted (or aimed at)."""
+        return float(self._points()[0][KEPT])
 
     def next_height(self) -> float:
         """The ground height (m) at the next foothold predicted."""
@@ -108,7 +141,8 @@ class VirtualGround:
         each midway point between two (the lower foothold's: both legs stand there)."""
         if self._line is None:
             x = [f[0] for f in self.feet]
-            x += [x[-1] + k * self.step for k in range(1, AHEAD + 1)]
+            first = x[-1] + self.step if self.planned is None else self.planned
+            x += [first + k * self.step for k in range(AHEAD)]
             h = np.array([f[1] for f in self.feet] + [self._height(v) for v in x[KEPT:]])
             change = np.abs(np.diff(h))
             over = np.maximum(change - self.limit, 0.0)

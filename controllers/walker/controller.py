@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 
 from controllers.walker.climb import VirtualGround
+from controllers.walker.footholds import FootholdPlanner
 from controllers.walker.kinematics import hip_for_leg_angle, knee_for_length, sole_offset
 from controllers.walker.params import WalkGait
 from controllers.walker.vlo import VloPlanner
@@ -105,13 +106,27 @@ class WalkController:
         self._push_start = [math.inf, math.inf]
         self._lift_time = [0.0, 0.0]
         self._lift_angle = [0.0, 0.0]
+        #: Where each leg's sole lifted off (x m, depth below the hip m) and whether a
+        #: riser stood close ahead of it (the swing then lifts the foot first).
+        self._lift_foot = [(0.0, 1.0), (0.0, 1.0)]
+        self._stair_lift = [False, False]
+        #: The riser (x m) each swinging leg's sole must pass before its knee straightens
+        #: (None: no riser in its way), and when (s) the sole passed it.
+        self._riser: list[float | None] = [None, None]
+        self._crossed = [math.inf, math.inf]
         self._vlo_energy = self.gait.energy
         #: The observation of this control period (the nut offsets read the hip's state).
         self._obs: BipedObservation | None = None
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
         self._fold = swing_fold(geometry, self.gait)
+        #: The deeper fold (rad) of a swing that lifts off before a riser.
+        self._stair_fold = knee_for_length(
+            geometry, geometry.rest_length - self.gait.stair_clearance
+        )
         #: Each leg's nut offset for the ground ahead (:mod:`controllers.walker.climb`).
         self.ground = VirtualGround(retract_time=self.gait.retract_time)
+        #: Steers each foothold on stairs into the usable part of its tread.
+        self.footholds = FootholdPlanner()
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -173,6 +188,7 @@ class WalkController:
             elif loaded[i] and dx > 0.0:
                 self.phases[i] = "stance"
                 self.ground.touch_down(i, float(obs.body_pos[0]) + dx)
+                self.footholds.landed(float(obs.body_pos[0]) + dx)
                 self._past_vlo[i] = False
                 self._push_start[other] = obs.time  # the rear leg's push-off begins
 
@@ -184,6 +200,13 @@ class WalkController:
         self._lift_time[i] = obs.time
         dx, dz = self._offset(obs, i)
         self._lift_angle[i] = math.atan2(dx, -dz)
+        foot_x = float(obs.body_pos[0]) + dx
+        self._lift_foot[i] = (foot_x, -dz)
+        g = self.gait
+        self._stair_lift[i] = self.ground.riser_ahead(foot_x, g.stair_reach, g.stair_rise)
+        ahead = self.ground.next_foothold() + g.stair_margin
+        self._riser[i] = self.ground.last_riser(foot_x, ahead, g.stair_rise)
+        self._crossed[i] = math.inf
         self.ground.lift_off(i, obs.time)
 
     def _vlo(self, obs: BipedObservation, i: int, y: float) -> None:
@@ -196,6 +219,14 @@ class WalkController:
         self._vlo_energy = self.planner.energy(y, vx, vz)
         self.alpha = self.planner.plan(obs.time, y, vx, vz)
         self._past_vlo[i] = True
+        ground, plan = self.ground, self.footholds
+        steer = self.gait.foothold_steering and ground.feet
+        if steer and plan.near_edges(ground.terrain, ground.feet[-1][0]):
+            energy = self._vlo_energy + self.gait.energy_offset
+            beta = math.atan2(vz, vx)
+            self.alpha, aim = plan.steer(ground.terrain, self.template, ground.feet[-1][0],
+                                         energy, (y, beta), self.alpha)  # fmt: skip
+            ground.aim(aim)
 
     def _stance(self, i: int, hip_torque: float, time: float) -> None:
         cmd, g = self.command, self.gait
@@ -252,12 +283,31 @@ class WalkController:
         s = min(max((time - self._lift_time[i]) / g.swing_time, 0.0), 1.0)
         final = math.pi / 2 - self.ground.landing(self.alpha)[0]
         blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-        angle = self._lift_angle[i] + (final - self._lift_angle[i]) * blend
-        rise = _min_jerk(s / g.knee_rise)
-        fall = _min_jerk((1.0 - s) / g.knee_fall)
-        knee = self._fold * min(rise, fall)
-        phase = "hold" if s >= 1.0 else ("swing" if s < 0.5 else "extend")
+        start, knee_rise, knee_fall = self._lift_angle[i], g.knee_rise, g.knee_fall
+        fold = self._fold
+        if self._stair_lift[i] and self._obs is not None:
+            start, fold = self._anchored_start(i, time), self._stair_fold
+            knee_rise, knee_fall = g.stair_knee_rise, g.stair_knee_fall
+        angle = start + (final - start) * blend
+        rise = _min_jerk(s / knee_rise)
+        end = self._lift_time[i] + g.swing_time
+        if self._riser[i] is not None:
+            # Straighten only once the sole is past the riser in the way.
+            end = max(end, self._crossed[i] + knee_fall * g.swing_time)
+        fall = _min_jerk((end - time) / (knee_fall * g.swing_time))
+        knee = fold * min(rise, fall)
+        phase = "hold" if time >= end else ("swing" if s < 0.5 else "extend")
         return angle, knee, phase
+
+    def _anchored_start(self, i: int, time: float) -> float:
+        """The start of leg ``i``'s swing path at ``time`` (s) when a riser stands close
+        ahead of its liftoff: the angle (rad from the vertical, positive forward) of the
+        line from the hip, moving on at its measured speed, to the sole's liftoff point,
+        so that the foot rises (the knee folding) before it swings forward."""
+        obs = self._obs
+        hip_x = float(obs.body_pos[0]) + float(obs.body_vel[0]) * (time - obs.time)
+        foot_x, depth = self._lift_foot[i]
+        return math.atan2(foot_x - hip_x, depth)
 
     def _swing_joints(self, i: int, time: float) -> tuple[float, float, str]:
         """Leg ``i``'s swing path at ``time`` in joint terms: (thigh angle in the world,
@@ -274,6 +324,10 @@ class WalkController:
         cmd, g, geo = self.command, self.gait, self.geometry
         base = 3 * i
         t, h = obs.time, RATE_STEP
+        riser = self._riser[i]
+        if riser is not None and self._crossed[i] == math.inf:
+            if float(obs.body_pos[0]) + self._offset(obs, i)[0] > riser + g.stair_margin:
+                self._crossed[i] = t
         thigh, knee, phase = self._swing_joints(i, t)
         thigh_b, knee_b, _ = self._swing_joints(i, t - h)
         thigh_a, knee_a, _ = self._swing_joints(i, t + h)

@@ -107,6 +107,13 @@ class WalkGait:
     knee_fall: float = 0.45
     residual_gain: float = 0.3
     retract_time: float = 0.15
+    stair_reach: float = 0.25
+    stair_rise: float = 0.05
+    stair_knee_rise: float = 0.25
+    stair_knee_fall: float = 0.25
+    stair_clearance: float = 0.12
+    stair_margin: float = 0.04
+    foothold_steering: bool = True
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
@@ -118,9 +125,15 @@ class WalkGait:
         check_real("knee_fall", self.knee_fall, lo=0.05, hi=1.0)
         check_real("swing_time", self.swing_time, lo=0.05, hi=1.0)
         check_real("clearance", self.clearance, lo=0.0, hi=0.4)
+        check_real("stair_clearance", self.stair_clearance, lo=0.0, hi=0.4)
+        check_real("stair_margin", self.stair_margin, lo=0.0, hi=0.3)
         check_real("swing_share", self.swing_share, lo=0.0, hi=1.0)
         check_real("thrust_ramp", self.thrust_ramp, lo=0.001, hi=1.0)
         check_real("retract_time", self.retract_time, lo=0.01, hi=1.0)
+        check_real("stair_reach", self.stair_reach, lo=0.0, hi=1.0)
+        check_real("stair_rise", self.stair_rise, lo=0.0, hi=0.5)
+        check_real("stair_knee_rise", self.stair_knee_rise, lo=0.05, hi=1.0)
+        check_real("stair_knee_fall", self.stair_knee_fall, lo=0.05, hi=1.0)
         for name in ("hip_kp", "hip_kd", "knee_kp", "knee_kd", "pitch_kp", "pitch_kd",
                      "thrust_bias", "thrust_gain", "thrust_max", "load"):  # fmt: skip
             check_real(name, getattr(self, name), lo=0.0, hi=1e5)
