@@ -10,10 +10,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from controllers.deadbeat.walking import walking_target
 from controllers.walker.climb import VirtualGround
+from controllers.walker.footholds import FootholdPlanner
 from leg_sim.commands.walk import walk
+from leg_sim.templates.walker import WalkerParams, stride_length
 from leg_sim.terrain import load_course
 
 
@@ -93,3 +97,57 @@ def test_a_step_down_is_shed_by_the_stance_nut_and_landed_at_full_length():
     after, rate = ground.offset(0, True, 0.0, 9.0, 1.1, 1.0, STAIRS_ANGLE)
     assert before == pytest.approx(0.0, abs=1e-9)
     assert after == pytest.approx(-0.095, abs=0.006) and rate < 0.0
+
+
+def test_a_foothold_is_aimed_at_the_middle_of_its_treads_usable_stretch():
+    """On 0.5 m treads a foot lands >= 0.1 m past the nosing and lifts >= 0.2 m before
+    the next riser: the aim is 0.2 m past the nosing, for a foothold predicted just
+    short of a riser or just past a nosing alike; on open ground (flat before the
+    stairs, the landing, no map) nothing is steered."""
+    stairs = load_course("biped_stairs").height
+    plan = FootholdPlanner()
+    for predicted in (3.48, 3.52, 3.75):  # the first riser is at 3.0 m, the second 3.5
+        assert plan.target(stairs, predicted, 0.56) == pytest.approx(3.7, abs=0.011)
+    assert plan.target(stairs, 2.0, 0.56) is None  # a step and more before the stairs
+    assert plan.target(stairs, 8.0, 0.56) is None  # the landing, 7 m to 9 m
+    assert plan.target(None, 3.48, 0.56) is None
+
+
+def test_a_steered_touchdown_angle_puts_the_templates_stride_on_the_aim():
+    """From the fixed-point VLO, a stride predicted to end near a nosing is turned
+    (within the 0.12 rad span) so that the template's stride ends on the foothold the
+    planner aims at, inside the tread's usable stretch; far from stairs the angle is
+    the deadbeat's."""
+    stairs = load_course("biped_stairs").height
+    template = WalkerParams(80.0, 14000.0, 1.0, 9.81)
+    psi = tuple(walking_target(template, 816.0, STAIRS_ANGLE).x)
+    stride = stride_length(template, 816.0, STAIRS_ANGLE, np.asarray(psi))
+    plan = FootholdPlanner()
+    foot = 3.52 - stride  # the stride alone would end 2 cm past the second nosing
+    alpha, aim = plan.steer(stairs, template, foot, 816.0, psi, STAIRS_ANGLE)
+    assert 0.0 < STAIRS_ANGLE - alpha <= plan.span + 1e-12  # shallower: a longer step
+    assert 3.6 <= aim <= 3.8
+    landed = foot + stride_length(template, 816.0, alpha, np.asarray(psi))
+    assert landed == pytest.approx(aim, abs=0.02)
+    assert plan.steer(stairs, template, 1.0, 816.0, psi, STAIRS_ANGLE)[0] == STAIRS_ANGLE
+
+
+def test_the_map_tells_a_lifting_foot_of_the_riser_ahead():
+    stairs = _on_stairs(3.25)
+    assert stairs.riser_ahead(3.85, 0.25, 0.05)  # 0.15 m before the riser at 4.0 m
+    assert not stairs.riser_ahead(3.6, 0.25, 0.05)
+    assert stairs.last_riser(3.3, 4.3, 0.05) == pytest.approx(4.0, abs=0.01)
+    assert stairs.last_riser(9.5, 11.0, 0.05) is None  # going down: drops, no riser
+    slope = VirtualGround()
+    slope.start(load_course("biped_slope").height, 0, 1.0)
+    assert not any(slope.riser_ahead(x, 0.25, 0.05) for x in np.arange(0.0, 24.0, 0.1))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_with_steered_footholds_the_biped_climbs_all_eight_stairs(seed):
+    """Not yet the whole course. Measured over 10 seeds: the hip gets to 9.18-12.29 m,
+    past the eight stairs up (3 m to 7 m) and the top landing (to 9 m), onto the stairs
+    down, where a foot slides back against the riser behind it or strikes a nosing
+    (unsteered, with the flat swing: 3.76-3.78 m, the second tread)."""
+    s = walk("biped_stairs", seed=seed).summary
+    assert s["distance"] > 8.0, s["message"]

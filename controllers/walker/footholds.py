@@ -46,16 +46,21 @@ def _stride(template: WalkerParams, energy: float, alpha: float,
 
 class FootholdPlanner:
     """Steers each foothold into the usable part of its tread (see the module doc).
-    ``land``/``lift``: the margins (m) past an edge to land and before the next to lift
-    off; ``span``: the most (rad) a touchdown angle is turned; ``edge``: the height
-    change (m) between map samples ``resolution`` (m) apart that is an edge;
+    ``land``/``lift``: the margins (m) past a riser to land and before the next to lift
+    off (``drop_land``/``drop_lift`` at a drop: going down a foot lands clear of the
+    riser behind it, which it may slide back against); ``span``: the most (rad) a
+    touchdown angle is turned; ``edge``: the height change (m) between map samples
+    ``resolution`` (m) apart that is an edge;
     ``residual_gain``: the weight of each touchdown's miss in the learnt residual."""
 
-    def __init__(self, land: float = 0.1, lift: float = 0.2, span: float = 0.08,
+    def __init__(self, land: float = 0.1, lift: float = 0.2, span: float = 0.12,
                  edge: float = 0.03, resolution: float = 0.01, natural_step: float = 0.56,
-                 lookahead: float = 3.0, residual_gain: float = 0.3):  # fmt: skip
+                 lookahead: float = 3.0, residual_gain: float = 0.3,
+                 drop_land: float = 0.2, drop_lift: float = 0.1):  # fmt: skip
         self.land = land
         self.lift = lift
+        self.drop_land = drop_land
+        self.drop_lift = drop_lift
         self.span = span
         self.edge = edge
         self.resolution = resolution
@@ -77,21 +82,26 @@ class FootholdPlanner:
     def target(self, terrain, predicted: float, step: float) -> float | None:
         """The foothold (m) to aim for instead of ``predicted`` (m): the middle of the
         nearest usable stretch of a tread (from an edge plus ``land`` to the next edge
-        less ``lift``), or the nearest point of open ground (before the first edge or
-        past the last within a step of ``predicted``); None where ``predicted`` is on
+        less ``lift``; ``drop_land`` and ``drop_lift`` at a drop), or the nearest point
+        of open ground (before the first edge or past the last within a step of
+        ``predicted``); None where ``predicted`` is on
         open ground or no edge lies within a step of it (no stairs: the walk's step)."""
         if terrain is None:
             return None
         edges = self.edges(terrain, predicted - step, predicted + step)
         if len(edges) == 0:
             return None
-        before, after = edges[0] - self.lift, edges[-1] + self.land
-        if predicted <= before or predicted >= after:
+        rises = [float(terrain(float(x) + 0.02)) > float(terrain(float(x) - 0.02)) for x in edges]
+        past = [
+            e + (self.land if up else self.drop_land) for e, up in zip(edges, rises, strict=True)
+        ]
+        short = [
+            e - (self.lift if up else self.drop_lift) for e, up in zip(edges, rises, strict=True)
+        ]
+        if predicted <= short[0] or predicted >= past[-1]:
             return None
-        goals = [before, after]
-        pairs = zip(edges[:-1], edges[1:], strict=True)
-        goals += [0.5 * (a + b + self.land - self.lift) for a, b in pairs
-                  if b - a > self.land + self.lift]  # fmt: skip
+        goals = [short[0], past[-1]]
+        goals += [0.5 * (a + b) for a, b in zip(past[:-1], short[1:], strict=True) if b > a]
         return float(min(goals, key=lambda c: abs(c - predicted)))
 
     def near_edges(self, terrain, foot_x: float) -> bool:

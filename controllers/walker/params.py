@@ -112,7 +112,7 @@ class WalkGait:
     stair_knee_rise: float = 0.25
     stair_knee_fall: float = 0.25
     stair_clearance: float = 0.12
-    stair_margin: float = 0.04
+    stair_margin: float = 0.08
     foothold_steering: bool = True
 
     def __post_init__(self) -> None:
