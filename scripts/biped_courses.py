@@ -1,6 +1,7 @@
 """The biped's walk over its courses for a set of noise seeds: one table row per course
-(completed runs, mean distance, strides, double support, torso pitch rms, fitted VLO
-error, cost of transport), and how the failed runs ended.
+(completed runs, the least and most distance any run reached, the completed runs' mean
+distance, strides, double support, torso pitch rms, fitted VLO error, cost of
+transport), and how the failed runs ended.
 
 Run: ``.venv/bin/python scripts/biped_courses.py [--seeds 10] [--courses flat,...]``
 (flat: 20 s of walking; the others: to the course's end). Prints Markdown.
@@ -39,8 +40,10 @@ def run_course(course: str, seeds: range) -> tuple[str, list[str]]:
         vals = [s[key] if index is None else s[key][index] for s in good]
         return float(np.mean(vals)) if vals else float("nan")
 
+    reached = [s["distance"] for _, s in rows]
     row = (
-        f"| {course} | {len(good)}/{len(rows)} | {mean('distance'):.1f} | "
+        f"| {course} | {len(good)}/{len(rows)} | {min(reached):.2f}-{max(reached):.2f} | "
+        f"{mean('distance'):.1f} | "
         f"{mean('strides'):.0f} | {mean('mean_speed'):.2f} | "
         f"{mean('double_support_fraction'):.2f} | {mean('torso_pitch_rms'):.3f} | "
         f"{mean('vlo_error_rms', 0) * 1000:.1f} mm, {mean('vlo_error_rms', 1):.3f} rad | "
@@ -54,9 +57,10 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=10, help="noise seeds 0..N-1")
     ap.add_argument("--courses", default=",".join(COURSES), help="comma-separated")
     args = ap.parse_args()
-    print("| course | walked | distance m | strides | speed m/s | double support | "
-          "pitch rms rad | VLO error (fitted) | beta error (fixed fit) | CoT |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| course | walked | reached m (all runs) | distance m | strides | speed m/s | "
+          "double support | pitch rms rad | VLO error (fitted) | beta error (fixed fit) | "
+          "CoT |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     endings = []
     for course in args.courses.split(","):
         row, failures = run_course(course, range(args.seeds))
