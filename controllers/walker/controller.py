@@ -18,6 +18,11 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
   drives (zero rate and acceleration at both ends), with the torque that spins the
   drives' rotors along them fed forward (their reflected inertia is as large as the
   leg's own: 0.94 kg m^2 at the hip).
+  On a known course, a foot lifting off less than ``stair_reach`` before a riser first
+  rises: its path starts on the line from the moving hip to its liftoff point and the
+  knee folds faster and deeper (``stair_knee_rise``, ``stair_clearance``); and a swing
+  with a riser between its liftoff and the next foothold keeps its knee folded until
+  the sole is ``stair_margin`` past that riser, then straightens (``stair_knee_fall``).
 * ``extend``: the second half of the swing; the knee straightens.
 * ``hold``: leg straight, held at the planned touchdown angle (world frame) until the
   foot is loaded again: touchdown then happens where the template puts it, when the hip
@@ -25,7 +30,9 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
 
 At each VLO of the single stance leg (its sole passes under the hip) the touchdown angle
 of the coming step comes from :class:`controllers.walker.vlo.VloPlanner`, fed the hip's
-height over the virtual ground and its velocity relative to it.
+height over the virtual ground and its velocity relative to it: near stairs
+:class:`controllers.walker.footholds.FootholdPlanner` then turns it so that the foot
+lands in the usable stretch of a tread (``foothold_steering``).
 
 The controller reads only what the biped senses: joint encoders, foot forces and the
 torso state of the rollout's ``truth_noise`` sensing (the simulator's plus noise) or of
@@ -204,8 +211,10 @@ class WalkController:
         self._lift_foot[i] = (foot_x, -dz)
         g = self.gait
         self._stair_lift[i] = self.ground.riser_ahead(foot_x, g.stair_reach, g.stair_rise)
-        ahead = self.ground.next_foothold() + g.stair_margin
-        self._riser[i] = self.ground.last_riser(foot_x, ahead, g.stair_rise)
+        self._riser[i] = None  # no footholds yet (a run's start lifts before any)
+        if self.ground.feet:
+            ahead = self.ground.next_foothold() + g.stair_margin
+            self._riser[i] = self.ground.last_riser(foot_x, ahead, g.stair_rise)
         self._crossed[i] = math.inf
         self.ground.lift_off(i, obs.time)
 
