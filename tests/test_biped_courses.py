@@ -148,6 +148,6 @@ def test_with_steered_footholds_the_biped_climbs_all_eight_stairs(seed):
     """Not yet the whole course. Measured over 10 seeds: the hip gets to 9.18-12.29 m,
     past the eight stairs up (3 m to 7 m) and the top landing (to 9 m), onto the stairs
     down, where a foot slides back against the riser behind it or strikes a nosing
-    (unsteered, with the flat swing: 3.76-3.78 m, the second tread)."""
+    (unsteered, with the flat swing: 3.76-4.25 m, the first and second tread)."""
     s = walk("biped_stairs", seed=seed).summary
     assert s["distance"] > 8.0, s["message"]
