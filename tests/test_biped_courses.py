@@ -108,6 +108,9 @@ def test_a_foothold_is_aimed_at_the_middle_of_its_treads_usable_stretch():
     plan = FootholdPlanner()
     for predicted in (3.48, 3.52, 3.75):  # the first riser is at 3.0 m, the second 3.5
         assert plan.target(stairs, predicted, 0.56) == pytest.approx(3.7, abs=0.011)
+    # Going down a foot lands 0.25 m clear of the riser behind it (it slides back
+    # against a nearer one) and may stand up to 0.05 m short of the next drop.
+    assert plan.target(stairs, 9.2, 0.56) == pytest.approx(9.35, abs=0.011)
     assert plan.target(stairs, 2.0, 0.56) is None  # a step and more before the stairs
     assert plan.target(stairs, 8.0, 0.56) is None  # the landing, 7 m to 9 m
     assert plan.target(None, 3.48, 0.56) is None

@@ -56,7 +56,7 @@ class FootholdPlanner:
     def __init__(self, land: float = 0.1, lift: float = 0.2, span: float = 0.12,
                  edge: float = 0.03, resolution: float = 0.01, natural_step: float = 0.56,
                  lookahead: float = 3.0, residual_gain: float = 0.3,
-                 drop_land: float = 0.2, drop_lift: float = 0.1):  # fmt: skip
+                 drop_land: float = 0.25, drop_lift: float = 0.05):  # fmt: skip
         self.land = land
         self.lift = lift
         self.drop_land = drop_land

@@ -90,7 +90,7 @@ class WalkGait:
     ``stair_knee_fall`` (fractions of ``swing_time``); ``foothold_steering``: turn the
     touchdown angles near stairs so that each foot lands on the usable part of a tread
     (:mod:`controllers.walker.footholds`). Measured on ``biped_stairs`` (10 seeds, how
-    far the hip gets): 9.64-11.13 m at these settings; 5.56-6.70 m with a 0.04 m margin
+    far the hip gets): 10.32-12.60 m at these settings; 5.56-6.70 m with a 0.04 m margin
     and the steering's span 0.08 rad; 3.60-4.39 m without the steering (0.04 m margin);
     3.76-4.25 m with none of this.
     """
