@@ -226,11 +226,12 @@ class WalkController:
         y -= self.ground.last_offset[i]
         vz -= self.ground.rise_rate(float(obs.body_pos[0]), vx)
         self._vlo_energy = self.planner.energy(y, vx, vz)
-        self.alpha = self.planner.plan(obs.time, y, vx, vz)
-        self._past_vlo[i] = True
         ground, plan = self.ground, self.footholds
-        steer = self.gait.foothold_steering and ground.feet
-        if steer and plan.near_edges(ground.terrain, ground.feet[-1][0]):
+        steer = bool(self.gait.foothold_steering and ground.feet)
+        steer = steer and plan.near_edges(ground.terrain, ground.feet[-1][0])
+        self.alpha = self.planner.plan(obs.time, y, vx, vz, stabilise=not steer)
+        self._past_vlo[i] = True
+        if steer:
             energy = self._vlo_energy + self.gait.energy_offset
             beta = math.atan2(vz, vx)
             self.alpha, aim = plan.steer(ground.terrain, self.template, ground.feet[-1][0],
