@@ -68,6 +68,8 @@ def test_walk_prints_one_line_without_json(capsys):
         (["--speed", "3"], "--speed"),
         (["--speed", "nan"], "--speed"),
         (["--seed", "-1"], "--seed"),
+        (["--planner", "lqr"], "--planner"),
+        (["--gait", "run", "--planner", "template"], "--planner"),
         (["--max-time", "0"], "--max-time"),
         (["--course", "/no/such/course.toml"], "--course"),
     ],
@@ -95,3 +97,15 @@ def test_a_gait_override_of_the_energy_replaces_the_fitted_one():
 
     run = walk("flat", max_time=0.5, gait_overrides={"energy": 818.0})
     assert run.controller.gait.energy == 818.0
+
+
+def test_the_planner_flag_picks_the_return_maps_stabiliser_or_the_templates_deadbeat(capsys):
+    """The default walk is stabilised on the biped's own return map; ``--planner template``
+    walks it on the template's two-step deadbeat instead, a different walk."""
+    runs = {}
+    for planner in ("return-map", "template"):
+        rc = main(["walk", "--max-time", "4", "--planner", planner, "--json"])
+        runs[planner] = json.loads(capsys.readouterr().out)
+        assert rc == 0 and runs[planner]["planner"] == planner
+        assert runs[planner]["strides"] >= 7
+    assert runs["return-map"]["distance"] != runs["template"]["distance"]

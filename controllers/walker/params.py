@@ -57,7 +57,12 @@ class WalkGait:
     touchdown angle whose fixed point is the deadbeat's target; ``deadbeat``: plan each
     touchdown angle with the two-step deadbeat (False: always ``alpha0``);
     ``deadbeat_gain`` in [0, 1]: the fraction of the plan's change from ``alpha0`` that
-    is applied (1: the plan itself; less damps what the template gets wrong).
+    is applied (1: the plan itself; less damps what the template gets wrong);
+    ``return_map``: where the biped's own VLO return map was identified for this gait
+    (:mod:`controllers.walker.stabiliser`: the default walk), its LQR stabiliser sets
+    each touchdown angle and the push-off's energy goal instead of the template's
+    deadbeat, except on steps whose foothold is steered onto a tread (False: the
+    template's deadbeat everywhere; ``leg-sim walk --planner template``).
 
     Swing: ``swing_time`` (s), the swing path's duration from liftoff to the touchdown
     angle (a minimum-jerk path of the hip-to-sole line's angle); ``clearance`` (m), how
@@ -100,6 +105,7 @@ class WalkGait:
     alpha0: float = math.radians(69.0)
     deadbeat: bool = True
     deadbeat_gain: float = 0.25
+    return_map: bool = True
     swing_time: float = 0.30
     clearance: float = 0.12
     hip_kp: float = 1000.0

@@ -148,9 +148,9 @@ def _stored(path: Path) -> ReturnMap:
 def stored_stabiliser(gait, path: Path = RETURN_MAP_PATH) -> Stabiliser | None:
     """A :class:`Stabiliser` on the stored map where it was identified for ``gait``'s
     nominal inputs (``alpha0`` within 1e-6 rad, ``energy`` within
-    :data:`NOMINAL_ENERGY_MATCH`) with ``gait.deadbeat`` on; None otherwise (another
-    speed, or no stored map)."""
-    if not gait.deadbeat or not Path(path).is_file():
+    :data:`NOMINAL_ENERGY_MATCH`) with ``gait.deadbeat`` and ``gait.return_map`` on; None
+    otherwise (another speed, the template asked for, or no stored map)."""
+    if not (gait.deadbeat and gait.return_map) or not Path(path).is_file():
         return None
     rmap = _stored(Path(path))
     alpha, energy = rmap.nominal

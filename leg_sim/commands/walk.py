@@ -50,6 +50,8 @@ HELP = (
 #: Gaits ``--gait`` accepts: walking, running (:mod:`leg_sim.commands.walk_run`), running
 #: then walking from ``--switch-time`` (:mod:`leg_sim.commands.walk_change`).
 GAITS = ("walk", "run", "run-walk")
+#: The walking touchdown planners of `--planner`.
+PLANNERS = ("return-map", "template")
 #: ``--speed`` without a value, per gait (m/s).
 DEFAULT_SPEED = {"walk": 1.1, "run": 3.0, "run-walk": 2.5}
 
@@ -99,6 +101,7 @@ def walk(
     summary = summarize(res, ctl, physics, gait.energy)
     summary["blind"] = bool(blind)
     summary["estimator"] = bool(estimator)
+    summary["planner"] = "template" if ctl.planner.stabiliser is None else "return-map"
     if push is not None:
         summary["push"] = push_summary(ctl, push)
     return WalkRun(res, ctl, physics, summary, driver)
@@ -145,6 +148,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "speed at the apex with --gait run")  # fmt: skip
     parser.add_argument("--switch-time", type=real, default=4.0, metavar="T",
                         help="with --gait run-walk: when the walk is asked for, s")  # fmt: skip
+    parser.add_argument(
+        "--planner",
+        default="return-map",
+        metavar="NAME",
+        help="walking touchdown planner: return-map (an LQR on the biped's "
+        "own identified VLO map, where identified: the default walk) or "
+        "template (the walker template's two-step deadbeat)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     parser.add_argument("--max-time", type=real, default=None, help="simulated time limit, s")
     parser.add_argument("--push", type=real, default=None, metavar="N_S",
@@ -205,6 +216,10 @@ def run(args: argparse.Namespace) -> int:
     if args.max_time is not None:
         check_real("--max-time", args.max_time, lo=0.0, hi=1e5, lo_open=True)
     push = _checked_push(args.push, args.push_time)
+    if args.planner not in PLANNERS:
+        raise InputError(f"--planner must be one of {', '.join(PLANNERS)}, got {args.planner!r}.")
+    if args.planner != "return-map" and args.gait != "walk":
+        raise InputError("--planner works with --gait walk only.")
     if args.video is not None:
         from leg_sim import render
 
@@ -224,10 +239,13 @@ def run(args: argparse.Namespace) -> int:
                            start="run", seed=args.seed, log_path=args.log, blind=args.blind,
                            max_time=20.0 if args.max_time is None else args.max_time)  # fmt: skip
     else:
+        extra = {}
+        if args.gait == "walk":
+            extra["gait_overrides"] = {"return_map": args.planner == "return-map"}
         entry = walk if args.gait == "walk" else run_biped
         out = entry(course, speed=speed, seed=args.seed, max_time=args.max_time,
                     log_path=args.log, push=push, blind=args.blind,
-                    estimator=args.estimator)  # fmt: skip
+                    estimator=args.estimator, **extra)  # fmt: skip
     s = out.summary
     if args.video is not None:
         from leg_sim.commands.walk_video import render_walk
