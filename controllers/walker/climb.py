@@ -34,6 +34,7 @@ Heights are read only from the course map (``terrain``, ``h(x)`` in m); without 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
@@ -70,6 +71,10 @@ class VirtualGround:
         self.foot_height = [0.0, 0.0]
         self._lift = [(-math.inf, 0.0), (-math.inf, 0.0)]  # (time s, offset m) at liftoff
         self._line: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        #: The last landing asked for: (alpha rad, the virtual ground it was on, result).
+        self._landed: tuple | None = None
+        #: The virtual ground's knots (midway x m, height m) as Python floats.
+        self._knots: tuple[list[float], list[float]] = ([], [])
         #: The offset (m) each leg was last commanded.
         self.last_offset = [0.0, 0.0]
 
@@ -124,7 +129,7 @@ class VirtualGround:
         if self.terrain is None or x1 <= x0:
             return None
         xs = np.arange(x0, x1 + 0.01, 0.01)
-        h = np.array([self._height(float(x)) for x in xs])
+        h = np.asarray(self.terrain(xs), dtype=float)  # the map's vectorised height
         up = np.flatnonzero(np.diff(h) > rise)
         return float(0.5 * (xs[up[-1]] + xs[up[-1] + 1])) if len(up) else None
 
@@ -146,14 +151,31 @@ class VirtualGround:
             h = np.array([f[1] for f in self.feet] + [self._height(v) for v in x[KEPT:]])
             change = np.abs(np.diff(h))
             over = np.maximum(change - self.limit, 0.0)
-            self._line = (np.array(x), h, np.minimum(h[1:], h[:-1]) + over)
+            px, mid = np.array(x), np.minimum(h[1:], h[:-1]) + over
+            self._line = (px, h, mid)
+            self._knots = ((0.5 * (px[1:] + px[:-1])).tolist(), mid.tolist())
         return self._line
 
     def line(self, x: float) -> float:
         """The virtual ground's height (m) under the hip at ``x`` (m): linear between
-        the midway points."""
-        px, _, mid = self._points()
-        return float(np.interp(x, 0.5 * (px[1:] + px[:-1]), mid))
+        the midway points (``np.interp``'s arithmetic on Python floats: the controller
+        asks several times a control period, where a numpy call costs ~10 us)."""
+        self._points()
+        xs, ys = self._knots
+        if x != x:
+            return math.nan
+        if x <= xs[0]:
+            return ys[0]
+        if x >= xs[-1]:
+            return ys[-1]
+        j = bisect_right(xs, x) - 1
+        slope = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        value = slope * (x - xs[j]) + ys[j]
+        if value != value:  # as np.interp: the other end where the slope is infinite
+            value = slope * (x - xs[j + 1]) + ys[j + 1]
+            if value != value and ys[j] == ys[j + 1]:
+                value = ys[j]
+        return value
 
     def rise_rate(self, hip_x: float, hip_vx: float) -> float:
         """How fast (m/s) the virtual ground under the hip rises: its slope at ``hip_x``
@@ -172,10 +194,15 @@ class VirtualGround:
         if self.terrain is None:
             return alpha, 0.0
         px, ph, _ = self._points()
+        cached = self._landed
+        if cached is not None and cached[0] == alpha and cached[1] is self._line:
+            return cached[2]  # the swing path asks three times a period (its rates)
         d = ph[KEPT] - self.line(0.5 * (px[KEPT - 1] + px[KEPT]))
         down, ahead = math.sin(alpha) - d, math.cos(alpha)
         offset = min(max(math.hypot(down, ahead) - 1.0, -self.limit), 0.0)
-        return math.atan2(down, ahead), offset
+        landed = (math.atan2(down, ahead), offset)
+        self._landed = (alpha, self._line, landed)
+        return landed
 
     def offset(self, i: int, stance: bool, time: float, hip_x: float, hip_vx: float,
                axis: float, alpha: float) -> tuple[float, float]:  # fmt: skip

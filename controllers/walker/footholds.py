@@ -75,7 +75,7 @@ class FootholdPlanner:
     def edges(self, terrain, x0: float, x1: float) -> np.ndarray:
         """The x (m) of the map's edges (risers and drops) between ``x0`` and ``x1``."""
         xs = np.arange(x0, x1 + self.resolution, self.resolution)
-        h = np.array([float(terrain(float(x))) for x in xs])
+        h = np.asarray(terrain(xs), dtype=float)  # the map's vectorised height
         jumps = np.flatnonzero(np.abs(np.diff(h)) > self.edge)
         return 0.5 * (xs[jumps] + xs[jumps + 1])
 
