@@ -122,6 +122,9 @@ class WalkController:
         self._riser: list[float | None] = [None, None]
         self._crossed = [math.inf, math.inf]
         self._vlo_energy = self.gait.energy
+        #: Each leg's sole offset this control period (:meth:`_offset`) and its time (s).
+        self._offsets: list[tuple[float, float] | None] = [None, None]
+        self._offsets_time = math.nan
         #: The observation of this control period (the nut offsets read the hip's state).
         self._obs: BipedObservation | None = None
         #: The knee fold (rad) that shortens the leg by the gait's clearance.
@@ -176,8 +179,17 @@ class WalkController:
 
     # -- phases --------------------------------------------------------------------------
     def _offset(self, obs: BipedObservation, i: int) -> tuple[float, float]:
-        q = obs.joint_pos[i]
-        return sole_offset(self.geometry, q[0], q[1], q[2], q[3], obs.pitch)
+        """Leg ``i``'s sole from the hip (forward m, down m; :func:`sole_offset`), worked
+        out once a control period (the phases and the torque ask several times)."""
+        if self._offsets_time != obs.time:
+            self._offsets_time = obs.time
+            self._offsets = [None, None]
+        cached = self._offsets[i]
+        if cached is None:
+            q = obs.joint_pos[i]
+            cached = sole_offset(self.geometry, q[0], q[1], q[2], q[3], obs.pitch)
+            self._offsets[i] = cached
+        return cached
 
     def _advance_phases(self, obs: BipedObservation) -> None:
         load = self.gait.load
