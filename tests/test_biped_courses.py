@@ -2,9 +2,10 @@
 walk (a third of stance in double support, the torso upright): 10 m of smooth random
 ground (amplitude 2 cm, ``biped_rough``; the bumps throw in brief flights: up to 6.5 % of
 the time, 0 for most seeds) and the 5 % slope up and down (``biped_slope``: 8 m up, a
-landing, 8 m down), which the walking controller walks on its virtual ground
+landing, 8 m down) and the 8 stairs up and down (``biped_stairs``), which the walking
+controller walks on its virtual ground
 (:mod:`controllers.walker.climb`: the thrust screws lengthen the stance leg going up and
-shorten it under load going down)."""
+shorten it under load going down, a landing before a step down braking on its nut)."""
 
 from __future__ import annotations
 
@@ -99,6 +100,27 @@ def test_a_step_down_is_shed_by_the_stance_nut_and_landed_at_full_length():
     assert after == pytest.approx(-0.095, abs=0.006) and rate < 0.0
 
 
+def test_a_landing_before_a_drop_brakes_on_the_stance_nut():
+    """A landing with a brake set touches down with its nut extended by the brake, and
+    under the stance load the nut takes it back over ``brake_time`` (the retraction is
+    the negative work); the next landing has no brake unless one is set again."""
+    ground = _on_stairs(8.75)
+    ground.brake = 0.07
+    ground.lift_off(1, 0.0)
+    swing, _ = ground.offset(1, False, 1.0, 8.9, 1.1, 1.0, STAIRS_ANGLE)
+    assert swing == pytest.approx(ground.landing(STAIRS_ANGLE)[1] + 0.07, abs=1e-9)
+    ground.touch_down(1, 9.3, time=1.0)
+    hip, axis = 9.3, 1.0  # the hip over the sole: the stance nut already shortening
+    plain = ground.line(hip) - ground.foot_height[1]
+    start, rate = ground.offset(1, True, 1.0, hip, 1.1, axis, STAIRS_ANGLE)
+    mid, mid_rate = ground.offset(1, True, 1.06, hip, 1.1, axis, STAIRS_ANGLE)
+    end, _ = ground.offset(1, True, 1.0 + ground.brake_time, hip, 1.1, axis, STAIRS_ANGLE)
+    assert start == pytest.approx(plain + 0.07, abs=1e-9)
+    assert plain < mid < start and mid_rate < 0.0
+    assert end == pytest.approx(plain, abs=1e-9)
+    assert ground.brake == 0.0
+
+
 def test_a_foothold_is_aimed_at_the_middle_of_its_treads_usable_stretch():
     """On 0.5 m treads a foot lands >= 0.1 m past the nosing and lifts >= 0.2 m before
     the next riser: the aim is 0.2 m past the nosing, for a foothold predicted just
@@ -146,11 +168,16 @@ def test_the_map_tells_a_lifting_foot_of_the_riser_ahead():
     assert not any(slope.riser_ahead(x, 0.25, 0.05) for x in np.arange(0.0, 24.0, 0.1))
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_with_steered_footholds_the_biped_climbs_all_eight_stairs(seed):
-    """Not yet the whole course. Measured over 10 seeds: the hip gets to 9.18-12.29 m,
-    past the eight stairs up (3 m to 7 m) and the top landing (to 9 m), onto the stairs
-    down, where a foot slides back against the riser behind it or strikes a nosing
-    (unsteered, with the flat swing: 3.76-4.25 m, the first and second tread)."""
-    s = walk("biped_stairs", seed=seed).summary
-    assert s["distance"] > 8.0, s["message"]
+@pytest.mark.parametrize("seed", range(10))
+def test_the_biped_walks_up_and_down_8_stairs(seed):
+    """The whole course: 8 stairs up (3 m to 7 m), the top landing (to 9 m), 8 stairs
+    down (to 13 m) and the flat to its end, for all 10 seeds, the walk's VLO energy
+    held within 25 J of its 820 J all the way down (each landing on a step down
+    brakes: without it the energy rose to 833-968 J within 1-3 steps down and the walk
+    ended on the stairs down, hip at 10.32-11.92 m)."""
+    run = walk("biped_stairs", seed=seed)
+    s = run.summary
+    assert s["status"] == "completed", s["message"]
+    assert s["distance"] >= 16.0
+    energies = [r.energy for r in run.controller.planner.records]
+    assert max(energies) < 845.0

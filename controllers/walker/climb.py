@@ -27,6 +27,17 @@ would meet flat ground. On a slope ``G`` is the slope itself, lowered by half a 
 rise; on the 10 cm stairs of ``biped_stairs`` a landing takes 0.093 m of the screw's
 0.1 m.
 
+The brake. Going down, that stance retraction alone does not shed the drop: much of it
+comes late in stance, when the load has moved to the other leg, and the walk's VLO energy
+rose from 818 J on the top landing to 833-968 J within 1-3 steps down (the push-off can
+only add energy), until a foot struck a riser. So a landing planned before a drop
+(:attr:`VirtualGround.brake`, set by the controller at the VLO) swings with its nut
+extended by the brake on top of its landing offset and, from touchdown, takes the
+extension back on a minimum-jerk path over ``brake_time``: the nut retracts under the
+landing's load, the leg's heaviest, doing about (load) x (brake) of negative work. The
+screw's travel covers it: a landing's offset going down is about 0, and the brake is
+taken back before the stance's own retraction gets deep.
+
 Heights are read only from the course map (``terrain``, ``h(x)`` in m); without one
 (``--blind``) every offset is 0 and the walk is the flat one.
 """
@@ -54,12 +65,20 @@ class VirtualGround:
     measured steps; ``limit``: the most (m) a nut may be retracted (the screw's travel
     less a margin); ``raise_limit``: the most (m) a stance nut may be extended past its
     rest; ``retract_time``: the time (s) a lifted leg's nut takes to reach the
-    swing's offset (a minimum-jerk move from where it lifted off).
+    swing's offset (a minimum-jerk move from where it lifted off); ``brake_time``: the
+    time (s) a landing's :attr:`brake` takes to go after touchdown (module doc).
     """
 
     def __init__(self, step: float = 0.52, limit: float = 0.095, raise_limit: float = 0.02,
-                 retract_time: float = 0.15):  # fmt: skip
+                 retract_time: float = 0.15, brake_time: float = 0.12):  # fmt: skip
         self.step = step
+        #: The extension (m, >= 0) the next landing leg's nut gets on top of its offset,
+        #: taken back under the load over ``brake_time`` (s) after touchdown (a brake:
+        #: the nut retracting under load does negative work, about the load times it).
+        self.brake = 0.0
+        self.brake_time = brake_time
+        self._brake = [0.0, 0.0]
+        self._touch_time = [-math.inf, -math.inf]
         self.limit = limit
         self.raise_limit = raise_limit
         self.retract_time = retract_time
@@ -86,9 +105,11 @@ class VirtualGround:
     def _height(self, x: float) -> float:
         return float(self.terrain(x)) if self.terrain is not None else 0.0
 
-    def touch_down(self, i: int, foot_x: float) -> None:
-        """Leg ``i`` landed at ``foot_x`` (m): a new foothold; the step length follows
-        the measured one."""
+    def touch_down(self, i: int, foot_x: float, time: float = 0.0) -> None:
+        """Leg ``i`` landed at ``foot_x`` (m) at ``time`` (s): a new foothold; the step
+        length follows the measured one; the landing's :attr:`brake` starts to go."""
+        self._brake[i], self._touch_time[i] = self.brake, time
+        self.brake = 0.0
         last = self.feet[-1][0] if self.feet else math.nan
         if 0.3 < foot_x - last < 0.8:
             self.step += 0.3 * (foot_x - last - self.step)
@@ -193,9 +214,16 @@ class VirtualGround:
             base, dx = self.foot_height[i], 1e-3
             value = (self.line(hip_x) - base) * axis
             rise = (self.line(hip_x + dx) - self.line(hip_x - dx)) / (2.0 * dx)
-            self.last_offset[i] = min(max(value, -self.limit), self.raise_limit)
-            return self.last_offset[i], rise * hip_vx * axis
-        value, rate = self.landing(alpha)[1], 0.0
+            rate = rise * hip_vx * axis
+            extra = 0.0
+            u = (time - self._touch_time[i]) / self.brake_time
+            if self._brake[i] > 0.0 and u < 1.0:
+                extra = self._brake[i] * (1.0 - _min_jerk(u))
+                rate -= self._brake[i] * 30.0 * u * u * (1.0 - u) ** 2 / self.brake_time
+            top = max(self.raise_limit, extra)
+            self.last_offset[i] = min(max(value + extra, -self.limit), top)
+            return self.last_offset[i], rate
+        value, rate = self.landing(alpha)[1] + self.brake, 0.0
         t0, s0 = self._lift[i]
         u = (time - t0) / self.retract_time
         if u < 1.0:

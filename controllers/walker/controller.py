@@ -12,6 +12,8 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
   carries its offset for the ground (:mod:`controllers.walker.climb`): the stance leg
   lengthens going up and shortens under load going down, so that the hip walks over a
   virtual ground as over flat ground; the swing leg is shortened for the foothold ahead.
+  A landing planned (at the VLO before it) ahead of a step down brakes: its nut lands
+  extended by ``brake_drop`` and retracts under the load over ``brake_time``.
 * ``swing``: the foot lifted after the other leg took the load (its force fell below
   ``load`` while the other foot is loaded); the knee folds (``clearance``) and the hip
   swings the leg toward the touchdown angle, on paths smooth enough for the geared
@@ -131,7 +133,9 @@ class WalkController:
             geometry, geometry.rest_length - self.gait.stair_clearance
         )
         #: Each leg's nut offset for the ground ahead (:mod:`controllers.walker.climb`).
-        self.ground = VirtualGround(retract_time=self.gait.retract_time)
+        self.ground = VirtualGround(
+            retract_time=self.gait.retract_time, brake_time=self.gait.brake_time
+        )
         #: Steers each foothold on stairs into the usable part of its tread.
         self.footholds = FootholdPlanner()
 
@@ -194,7 +198,7 @@ class WalkController:
                     self._vlo(obs, i, -dz)
             elif loaded[i] and dx > 0.0:
                 self.phases[i] = "stance"
-                self.ground.touch_down(i, float(obs.body_pos[0]) + dx)
+                self.ground.touch_down(i, float(obs.body_pos[0]) + dx, obs.time)
                 self.footholds.landed(float(obs.body_pos[0]) + dx)
                 self._past_vlo[i] = False
                 self._push_start[other] = obs.time  # the rear leg's push-off begins
@@ -231,6 +235,10 @@ class WalkController:
         steer = steer and plan.near_edges(ground.terrain, ground.feet[-1][0])
         self.alpha = self.planner.plan(obs.time, y, vx, vz, stabilise=not steer)
         self._past_vlo[i] = True
+        if ground.terrain is not None and ground.feet:
+            # A step down ahead: the coming landing brakes (climb.VirtualGround.brake).
+            drop = ground.feet[-1][1] - ground.next_height()
+            ground.brake = self.gait.brake_drop if drop > self.gait.stair_rise else 0.0
         if steer:
             energy = self._vlo_energy + self.gait.energy_offset
             beta = math.atan2(vz, vx)

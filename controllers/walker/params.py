@@ -89,10 +89,18 @@ class WalkGait:
     fold until the sole is ``stair_margin`` (m) past it and straightens over
     ``stair_knee_fall`` (fractions of ``swing_time``); ``foothold_steering``: turn the
     touchdown angles near stairs so that each foot lands on the usable part of a tread
-    (:mod:`controllers.walker.footholds`). Measured on ``biped_stairs`` (10 seeds, how
-    far the hip gets): 10.32-12.60 m at these settings; 5.56-6.70 m with a 0.04 m margin
-    and the steering's span 0.08 rad; 3.60-4.39 m without the steering (0.04 m margin);
-    3.76-4.25 m with none of this.
+    (:mod:`controllers.walker.footholds`); ``brake_drop`` (m): a landing whose step
+    after it drops by more than ``stair_rise`` lands with its nut extended by this
+    much and retracts it under the load over ``brake_time`` (s), negative work that
+    sheds the drop's energy (:mod:`controllers.walker.climb`, "The brake"). Measured on
+    ``biped_stairs`` (10 seeds): all 10 complete the course at these settings, the VLO
+    energy 816-837 J all the way down; 9 of 10 at a ``brake_drop`` of 0.06, 0.065, 0.075
+    or 0.08 m (7 at 0.09) or a ``brake_time`` of 0.10 s, 1 of 10 at 0.15 s; without the
+    brake (0) the
+    hip gets to 10.32-11.92 m (the energy 833-968 J 1-3 steps down, a foot then strikes
+    a riser); 5.56-6.70 m (before the brake) with a 0.04 m margin and the steering's
+    span 0.08 rad; 3.60-4.39 m without the steering (0.04 m margin); 3.76-4.25 m with
+    none of this.
     """
 
     energy: float = 820.0
@@ -126,6 +134,8 @@ class WalkGait:
     stair_clearance: float = 0.12
     stair_margin: float = 0.08
     foothold_steering: bool = True
+    brake_drop: float = 0.07
+    brake_time: float = 0.12
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
@@ -146,6 +156,8 @@ class WalkGait:
         check_real("stair_rise", self.stair_rise, lo=0.0, hi=0.5)
         check_real("stair_knee_rise", self.stair_knee_rise, lo=0.05, hi=1.0)
         check_real("stair_knee_fall", self.stair_knee_fall, lo=0.05, hi=1.0)
+        check_real("brake_drop", self.brake_drop, lo=0.0, hi=0.1)
+        check_real("brake_time", self.brake_time, lo=0.01, hi=1.0)
         for name in ("hip_kp", "hip_kd", "knee_kp", "knee_kd", "pitch_kp", "pitch_kd",
                      "thrust_bias", "thrust_gain", "thrust_max", "load"):  # fmt: skip
             check_real(name, getattr(self, name), lo=0.0, hi=1e5)
