@@ -179,5 +179,7 @@ def test_the_biped_walks_up_and_down_8_stairs(seed):
     s = run.summary
     assert s["status"] == "completed", s["message"]
     assert s["distance"] >= 16.0
+    assert s["double_support_fraction"] > 0.2 and s["flight_fraction"] < 0.05
+    assert s["torso_pitch_rms"] < 0.06
     energies = [r.energy for r in run.controller.planner.records]
     assert max(energies) < 845.0
