@@ -40,9 +40,12 @@ def test_stored_calibration_is_the_calibration_run_of_this_leg(leg, stored):
 
     assert stored.matches(leg)
     fresh = calibrate()
+    # Same MuJoCo, same bits; across MuJoCo's releases the solver's round-off moves the
+    # fit's coefficients in their 8th digit (4.0.1 against 4.1.0: 1.3e-8 relative), while
+    # a stale file or a hand edit moves them by far more.
     for name in ("push", "pull", "apex_offset", "compression"):
         np.testing.assert_allclose(
-            getattr(fresh, name), getattr(stored, name), rtol=1e-9, atol=1e-12
+            getattr(fresh, name), getattr(stored, name), rtol=1e-6, atol=1e-9
         )
     assert fresh.stances == stored.stances >= 100
     # The fit explains the calibration stances to about a joule (push, pull) and their
