@@ -266,8 +266,9 @@ def test_the_compiled_filter_steps_are_the_filters_matrix_equations():
 
 
 def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit():
-    """stance_measure forms (x - fx, z - fz, vx, vz) from the encoders as foot_vector and
-    the foot's roll do in Python, and updates as measure does: the same bits."""
+    """stance_measure forms (x - fx, z - fz, vx, vz) from the encoders' foot vector and
+    the foot's roll as the Python arithmetic does, and updates as measure does: the same
+    bits (the kinematics themselves are checked by the estimator tracking the true state)."""
     from types import SimpleNamespace
 
     from controllers.hopper import estimator_kernels as kernels

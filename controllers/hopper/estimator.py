@@ -32,7 +32,6 @@ errors: ``docs/sensing.md``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,20 +129,10 @@ class HipEstimator:
         self._touch_time = None
 
     def foot_vector(self, o) -> tuple[float, float, float, float]:
-        """Hip-to-foot-centre vector (m) and its rate (m/s) from the encoders and rates."""
-        lp = self.leg
-        hip, c1, knee, c2 = o.joint_pos.tolist()
-        dhip, dc1, dknee, dc2 = o.joint_vel.tolist()
-        lu = lp.upper_length - c1
-        ll = lp.lower_length - lp.foot_radius - c2
-        s1, k1 = math.sin(hip), math.cos(hip)
-        s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
-        w = dhip - dknee
-        fx = lu * s1 + ll * s2
-        fz = -lu * k1 - ll * k2
-        fvx = -dc1 * s1 + lu * k1 * dhip - dc2 * s2 + ll * k2 * w
-        fvz = dc1 * k1 + lu * s1 * dhip + dc2 * k2 + ll * s2 * w
-        return fx, fz, fvx, fvz
+        """Hip-to-foot-centre vector (m) and its rate (m/s) from the encoders and rates
+        (:func:`controllers.hopper.estimator_kernels.foot_vector`, the stance measurement's
+        own kinematics)."""
+        return kernels.foot_vector(o.joint_pos, o.joint_vel, self._lengths)
 
     def update(self, o) -> None:
         """Predict to ``o.time`` with the IMU, then measure when the foot is down."""

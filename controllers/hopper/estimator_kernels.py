@@ -65,17 +65,14 @@ def measure(state, cov, y, hm, r):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  # pragma: no cover
-    """:func:`measure` with the stance measurement formed here: the foot centre rolls on
-    its sphere from the shank pitch ``psi0`` (rad, ``knee - hip`` when it was pinned) and
-    sits at the hip plus the encoders' hip-to-foot-centre vector. ``joint_pos``/``joint_vel``:
-    hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``: upper length,
-    lower length, foot radius (m); ``y`` (4) takes ``(x - fx, z - fz, vx, vz)``."""
+def foot_vector(joint_pos, joint_vel, lengths):  # pragma: no cover
+    """Hip-to-foot-centre vector (m) and its rate (m/s) from the encoders: ``joint_pos``/
+    ``joint_vel`` hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``
+    upper length, lower length, foot radius (m). Returns (fx, fz, fvx, fvz)."""
     hip, c1, knee, c2 = joint_pos[0], joint_pos[1], joint_pos[2], joint_pos[3]
     dhip, dc1, dknee, dc2 = joint_vel[0], joint_vel[1], joint_vel[2], joint_vel[3]
-    foot_r = lengths[2]
     lu = lengths[0] - c1
-    ll = lengths[1] - foot_r - c2
+    ll = lengths[1] - lengths[2] - c2
     s1, k1 = math.sin(hip), math.cos(hip)
     s2, k2 = math.sin(hip - knee), math.cos(hip - knee)
     w = dhip - dknee
@@ -83,6 +80,19 @@ def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  
     fz = -lu * k1 - ll * k2
     fvx = -dc1 * s1 + lu * k1 * dhip - dc2 * s2 + ll * k2 * w
     fvz = dc1 * k1 + lu * s1 * dhip + dc2 * k2 + ll * s2 * w
+    return fx, fz, fvx, fvz
+
+
+@njit(cache=True)
+def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  # pragma: no cover
+    """:func:`measure` with the stance measurement formed here: the foot centre rolls on
+    its sphere from the shank pitch ``psi0`` (rad, ``knee - hip`` when it was pinned) and
+    sits at the hip plus the encoders' hip-to-foot-centre vector. ``joint_pos``/``joint_vel``:
+    hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``: upper length,
+    lower length, foot radius (m); ``y`` (4) takes ``(x - fx, z - fz, vx, vz)``."""
+    hip, knee, dhip, dknee = joint_pos[0], joint_pos[2], joint_vel[0], joint_vel[2]
+    foot_r = lengths[2]
+    fx, fz, fvx, fvz = foot_vector(joint_pos, joint_vel, lengths)
     rolled = foot_r * (knee - hip - psi0)
     y[0] = rolled - fx
     y[1] = -fz
