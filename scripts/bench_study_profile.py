@@ -182,6 +182,50 @@ def _spread(values: list[float]) -> dict:
     }
 
 
+def _print_row(row: dict) -> None:
+    """One round of one backend as a line on stdout."""
+    print(
+        f"round {row['round']} {row['name']:13s} {row['rollouts_per_second']:5.2f} "
+        f"rollouts/s; per rollout: trial CPU {row['trial_cpu_per_rollout']:.4f} s, workers' "
+        f"other CPU {row['worker_cpu_outside_trials_per_rollout']:.4f} s, main process "
+        f"{row['main_process_cpu_per_rollout']:.4f} s; workers idle "
+        f"{100 * row['worker_idle_share']:.1f} %; page faults "
+        f"{row['worker_page_faults_per_rollout']:.0f}, context switches "
+        f"{row['worker_context_switches_per_rollout']:.0f}; trial wall/CPU "
+        f"{row['trial_wall_over_cpu']:.3f}; load {row['load_average_1min']:.1f}",
+        flush=True,
+    )
+
+
+def _summarise(rows: list[dict], order: list[str]) -> tuple[dict, dict]:
+    """(each Dask variant's throughput over the pool's, round by round; every backend's
+    measures), each as :func:`_spread`."""
+    base = [x for x in rows if x["name"] == "pool"]
+    ratios = {
+        name: _spread(
+            [
+                m["rollouts_per_second"] / b["rollouts_per_second"]
+                for m, b in zip([x for x in rows if x["name"] == name], base, strict=True)
+            ]
+        )
+        for name in order[1:]
+    }
+    keys = (
+        "rollouts_per_second",
+        "trial_cpu_per_rollout",
+        "worker_cpu_outside_trials_per_rollout",
+        "main_process_cpu_per_rollout",
+        "worker_idle_share",
+        "worker_page_faults_per_rollout",
+        "worker_context_switches_per_rollout",
+    )
+    per_backend = {
+        name: {key: _spread([x[key] for x in rows if x["name"] == name]) for key in keys}
+        for name in order
+    }
+    return ratios, per_backend
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=12, help="trials per course kind")
@@ -221,17 +265,7 @@ def main(argv=None) -> dict:
                 row = _timed_run(backends[name], spec, pids[name])
                 row.update(name=name, round=r, load_average_1min=os.getloadavg()[0])
                 rows.append(row)
-                print(
-                    f"round {r} {name:13s} {row['rollouts_per_second']:5.2f} rollouts/s; per "
-                    f"rollout: trial CPU {row['trial_cpu_per_rollout']:.4f} s, workers' other "
-                    f"CPU {row['worker_cpu_outside_trials_per_rollout']:.4f} s, main process "
-                    f"{row['main_process_cpu_per_rollout']:.4f} s; workers idle "
-                    f"{100 * row['worker_idle_share']:.1f} %; page faults "
-                    f"{row['worker_page_faults_per_rollout']:.0f}, context switches "
-                    f"{row['worker_context_switches_per_rollout']:.0f}; trial wall/CPU "
-                    f"{row['trial_wall_over_cpu']:.3f}; load {row['load_average_1min']:.1f}",
-                    flush=True,
-                )
+                _print_row(row)
     finally:
         pool.close()
         for cluster, client in clusters:
@@ -240,31 +274,7 @@ def main(argv=None) -> dict:
     same = all(row["results"] == rows[0]["results"] for row in rows)
     for row in rows:
         row.pop("results")
-    ratios = {}
-    for name in order[1:]:
-        mine = [x for x in rows if x["name"] == name]
-        base = [x for x in rows if x["name"] == "pool"]
-        ratios[name] = _spread(
-            [
-                m["rollouts_per_second"] / b["rollouts_per_second"]
-                for m, b in zip(mine, base, strict=True)
-            ]
-        )
-    per_backend = {
-        name: {
-            key: _spread([x[key] for x in rows if x["name"] == name])
-            for key in (
-                "rollouts_per_second",
-                "trial_cpu_per_rollout",
-                "worker_cpu_outside_trials_per_rollout",
-                "main_process_cpu_per_rollout",
-                "worker_idle_share",
-                "worker_page_faults_per_rollout",
-                "worker_context_switches_per_rollout",
-            )
-        }
-        for name in order
-    }
+    ratios, per_backend = _summarise(rows, order)
     out = {
         "chunk_size": args.chunk_size,
         "rollouts": len(spec.tasks),
