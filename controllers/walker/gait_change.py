@@ -74,7 +74,7 @@ from dataclasses import replace
 from controllers.walker.controller import WalkController, swing_fold
 from controllers.walker.params import WalkGait
 from controllers.walker.rise_damper import RiseDamper
-from controllers.walker.run_params import RunGait
+from controllers.walker.run_params import RunGait, run_gait_for_speed
 from controllers.walker.running import RunController
 from controllers.walker.stabiliser import stored_stabiliser
 from controllers.walker.vlo import VloPlanner
@@ -84,6 +84,8 @@ from leg_sim.validation import InputError
 GAIT_NAMES = ("walk", "run")
 #: The walking VLO speed (m/s) from which a run is launched.
 LAUNCH_SPEED = 1.35
+MIN_SWING = 0.3
+SPEED_STEP = 0.1
 #: How much (J) the walking energy target is raised while a run is wanted.
 BOOST_ENERGY = 200.0
 #: After a run: the rise damper's gain (m/s of nut per m/s of rise), the VLO energy
@@ -131,6 +133,11 @@ class GaitChangeController(RunController):
         #: VLOs in a row that were settled since the walk took over from a run (None:
         #: not in that transition).
         self._settled: int | None = None
+        #: From a walk-to-run launch to the run's first apex.
+        self._launching = False
+        #: Whether the run's target speed still climbs, and the run's own speed (m/s).
+        self._ramping = False
+        self._run_goal: float | None = None
         #: (time s, gait) of each switch made.
         self.switches: list[tuple[float, str]] = []
         if start == "walk":
@@ -175,8 +182,13 @@ class GaitChangeController(RunController):
         self._swing_mode[i] = self.mode
         if self.mode == "walk":
             WalkController._lift(self, obs, i)
-        else:
-            RunController._lift(self, obs, i)
+            return
+        RunController._lift(self, obs, i)
+        if self._launching and float(obs.body_vel[1]) < 0.0:
+            # A liftoff with the body falling: the other leg lands next, with no flight
+            # before it, so this leg is in the air for one flight fewer than a running one.
+            fall = self._fall_time(self.alpha)
+            self._swing_time[i] = max(self.gait.swing_time - 2.0 * fall, MIN_SWING)
 
     def _swing_targets(self, i: int, time: float) -> tuple[float, float, str]:
         mode = self._swing_mode[i]
@@ -213,12 +225,22 @@ class GaitChangeController(RunController):
             walk = self.gaits["walk"]
             self.gait = replace(walk, energy=walk.energy + BOOST_ENERGY,
                                 thrust_max=self.gaits["run"].thrust_max)  # fmt: skip
+            # The push-off aims at the planner's goal (the return map's, where it steers).
+            self.planner.energy_goal = self.gait.energy
             return
+        v = max(float(obs.body_vel[0]), 0.0)
+        self._ramping = False
+        self._ramp(v)
         self._switch(obs.time, "run")
-        self._step_limited = False
         self._push_start[i] = obs.time
-        self._apex_energy = self.slip.energy(y, max(float(obs.body_vel[0]), 0.0))
         self._rising = False
+        # The leg landing next is aimed by the running deadbeat, from this VLO taken as
+        # an apex (its vertical speed is about 0); the record is no apex: dropped.
+        self._step_limited = False
+        self._plan(obs.time, y, v, self.slip.energy(y, v))
+        self.apexes.pop()
+        self._step_limited = False
+        self._launching = True
 
     def _count_settled(self) -> None:
         """After a run: count the settled VLOs; once :data:`SETTLE_VLOS` in a row are,
@@ -248,4 +270,24 @@ class GaitChangeController(RunController):
             # still shedding a run's energy is far outside it: the template steers.
             self.planner.stabiliser = None
             return
+        if self._ramping:
+            self._ramp(float(obs.body_vel[0]))
+        self._launching = False
         RunController._apex(self, obs)
+
+    def _ramp(self, speed: float) -> None:
+        """After a walk-to-run launch, at an apex at ``speed`` (m/s): the run's target
+        speed steps :data:`SPEED_STEP` above the speed asked or met, up to the run's
+        own, with the gait for that speed (:func:`run_gait_for_speed`)."""
+        goal = self.gaits["run"].run_speed if self._run_goal is None else self._run_goal
+        self._run_goal = goal
+        asked = self.gait.run_speed if self._ramping else speed
+        asked = min(max(asked, speed) + SPEED_STEP, goal)
+        self._ramping = asked < goal
+        self.gait = self.gaits["run"] = run_gait_for_speed(self.gaits["run"], asked)
+
+    def _fall_time(self, alpha: float) -> float:
+        """The template's fall (s) from the running apex aimed at to a touchdown at
+        ``alpha`` (rad), the hip then at l0 sin(alpha)."""
+        drop = self.gait.apex_height - self.slip.rest_length * math.sin(alpha)
+        return math.sqrt(2.0 * max(drop, 0.0) / self.slip.gravity)

@@ -62,7 +62,7 @@ Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from controllers.walker.params import WalkGait
 from leg_sim.validation import check_real
@@ -118,3 +118,29 @@ class RunGait(WalkGait):
         check_real("energy_step", self.energy_step, lo=0.0, hi=1000.0)
         check_real("brake_max", self.brake_max, lo=0.0, hi=1e5)
         check_real("thrust_work", self.thrust_work, lo=0.0, hi=1.0)
+
+
+#: The slow run (apex height m, swing time s): held from 1.2 to 2.5 m/s. With the
+#: default 1.0 m and 0.6 s the run falls below 2.5 m/s: its touchdown angle steepens with
+#: less speed (74 deg at 2 m/s, 69.5 at 3), so the fall from the apex to touchdown, and
+#: with it the time each leg has for its swing, shrinks, and the swinging foot struck
+#: the ground. A higher apex gives that time back. Measured (flat, 12 s, seeds 0-2, the
+#: rest of RunGait's defaults): (1.05, 0.7) runs at 1.5, 1.7, 2.0 and 2.5 m/s (no double
+#: support, pitch 0.015-0.028 rad rms, apex speed error 0.015-0.10 m/s rms), at 1.2 m/s
+#: a rotor touched at 6.9 s (seed 0); (1.07, 0.75) ran at 1.2 and 1.35 m/s (seed 0,
+#: 10 s); (1.03, 0.65) fell at 1.5 m/s; (1.0, 0.6) fell at 1.7 and 2.0 m/s.
+SLOW_RUN = (1.05, 0.70)
+#: The speeds (m/s) between which the gait blends from the slow run to the default run.
+BLEND_SPEEDS = (2.0, 2.5)
+
+
+def run_gait_for_speed(gait: RunGait, speed: float) -> RunGait:
+    """``gait`` asked to run at ``speed`` (m/s): below :data:`BLEND_SPEEDS` with the
+    slow run's apex height and swing time (:data:`SLOW_RUN`), above with the default
+    RunGait's, linear in the speed between."""
+    lo, hi = BLEND_SPEEDS
+    w = min(max((speed - lo) / (hi - lo), 0.0), 1.0)
+    base = RunGait()
+    height = SLOW_RUN[0] + w * (base.apex_height - SLOW_RUN[0])
+    swing = SLOW_RUN[1] + w * (base.swing_time - SLOW_RUN[1])
+    return replace(gait, run_speed=speed, apex_height=height, swing_time=swing)

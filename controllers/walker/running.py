@@ -99,6 +99,8 @@ class RunController(WalkController):
         self._planned_speed = gait.run_speed
         self._lift_rate = [0.0, 0.0]
         self._lift_knee = [0.0, 0.0]
+        #: Each leg's swing duration (s): the gait's, set at its liftoff.
+        self._swing_time = [gait.swing_time, gait.swing_time]
         #: Whether the next apex's angle may move at most ``alpha_step`` from the last
         #: (False after a gait change: the last angle was another gait's).
         self._step_limited = True
@@ -160,6 +162,7 @@ class RunController(WalkController):
         and rate now (the leg turns back at about v / l0 at liftoff; a path from rest
         would brake it, and the drives' rotors, at once, pitching the torso)."""
         super()._lift(obs, i)
+        self._swing_time[i] = self.gait.swing_time
         q, v, h = obs.joint_pos[i], obs.joint_vel[i], RATE_STEP
         ahead = sole_offset(self.geometry, *(q + h * v), obs.pitch + h * obs.pitch_rate)
         self._lift_knee[i] = max(float(q[2]), 0.0)
@@ -172,12 +175,13 @@ class RunController(WalkController):
         quintic from the liftoff angle and rate to the touchdown angle at rest, the knee
         folding from its angle at liftoff."""
         g = self.gait
-        s = min(max((time - self._lift_time[i]) / g.swing_time, 0.0), 1.0)
+        duration = self._swing_time[i]
+        s = min(max((time - self._lift_time[i]) / duration, 0.0), 1.0)
         final = math.pi / 2 - self.alpha
         blend = _min_jerk(s)
         rate_shape = s * (1.0 - s) ** 3 * (1.0 + 3.0 * s)
         start = self._lift_angle[i]
-        angle = start + (final - start) * blend + self._lift_rate[i] * g.swing_time * rate_shape
+        angle = start + (final - start) * blend + self._lift_rate[i] * duration * rate_shape
         rise = _min_jerk(s / g.knee_rise)
         knee = self._fold * min(rise, _min_jerk((1.0 - s) / g.knee_fall))
         knee += self._lift_knee[i] * (1.0 - rise)  # from the knee's angle at liftoff

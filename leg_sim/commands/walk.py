@@ -48,12 +48,17 @@ HELP = (
 )
 
 #: Gaits ``--gait`` accepts: walking, running (:mod:`leg_sim.commands.walk_run`), running
-#: then walking from ``--switch-time`` (:mod:`leg_sim.commands.walk_change`).
-GAITS = ("walk", "run", "run-walk")
+#: then walking from ``--switch-time`` (:mod:`leg_sim.commands.walk_change`), walking then
+#: running from ``--switch-time``, and that with the walk again from ``--switch-back-time``.
+GAITS = ("walk", "run", "run-walk", "walk-run", "walk-run-walk")
+#: The gait changes' schedules: (start, the gaits asked for at the switch times in turn).
+CHANGES = {"run-walk": ("run", ("walk",)), "walk-run": ("walk", ("run",)),
+           "walk-run-walk": ("walk", ("run", "walk"))}  # fmt: skip
 #: The walking touchdown planners of `--planner`.
 PLANNERS = ("return-map", "template")
 #: ``--speed`` without a value, per gait (m/s).
-DEFAULT_SPEED = {"walk": 1.1, "run": 3.0, "run-walk": 2.5}
+DEFAULT_SPEED = {"walk": 1.1, "run": 3.0, "run-walk": 2.5, "walk-run": 2.5,
+                 "walk-run-walk": 2.5}  # fmt: skip
 
 
 def walk(
@@ -139,15 +144,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         f"default: {DEFAULT_COURSE})")  # fmt: skip
     parser.add_argument("--gait", default="walk",
                         help=f"gait: {', '.join(GAITS)} (run-walk: the run, then the walk "
-                        "from the first apex after --switch-time; see "
+                        "from the first apex after --switch-time; walk-run: the walk, "
+                        "sped up from --switch-time and launched into the run; "
+                        "walk-run-walk: that, then the walk from --switch-back-time; see "
                         "controllers.walker.gait_change)"
                         )  # fmt: skip
     parser.add_argument("--speed", type=real, default=None,
                         help=f"walking speed at VLO, m/s, in [{SPEED_RANGE[0]:g}, "
                         f"{SPEED_RANGE[1]:g}] (default {DEFAULT_SPEED['walk']:g}); running "
                         "speed at the apex with --gait run")  # fmt: skip
-    parser.add_argument("--switch-time", type=real, default=4.0, metavar="T",
-                        help="with --gait run-walk: when the walk is asked for, s")  # fmt: skip
+    parser.add_argument("--switch-time", type=real, default=None, metavar="T",
+                        help="with a gait change (run-walk, walk-run, walk-run-walk): "
+                        "when the first change is asked for, s (default 4; 2 for "
+                        "walk-run, walk-run-walk)")  # fmt: skip
+    parser.add_argument("--switch-back-time", type=real, default=None, metavar="T2",
+                        help="with --gait walk-run-walk: when the walk is asked for again, "
+                        "s, after --switch-time (default: 8 s after it)")  # fmt: skip
     parser.add_argument(
         "--planner",
         default="return-map",
@@ -204,6 +216,44 @@ def _checked_push(impulse: float | None, start: float | None):
     return TorsoPush(impulse, start)
 
 
+def _schedule(args: argparse.Namespace) -> tuple[tuple[float, str], ...]:
+    """The gait change's schedule of ``--gait`` from ``--switch-time`` and
+    ``--switch-back-time`` (checked; one error sentence for a bad one)."""
+    start, gaits = CHANGES[args.gait]
+    first = args.switch_time
+    if first is None:
+        first = 4.0 if start == "run" else 2.0
+    check_real("--switch-time", first, lo=0.0, hi=1e5, lo_open=True)
+    times = [first]
+    if len(gaits) == 2:
+        back = first + 8.0 if args.switch_back_time is None else args.switch_back_time
+        check_real("--switch-back-time", back, lo=0.0, hi=1e5, lo_open=True)
+        if back <= first:
+            raise InputError("--switch-back-time must come after --switch-time.")
+        times.append(back)
+    elif args.switch_back_time is not None:
+        raise InputError("--switch-back-time works with --gait walk-run-walk only.")
+    return tuple(zip(times, gaits, strict=True))
+
+
+def _change(args: argparse.Namespace, course, speed: float, push):
+    """A gait change's rollout (:func:`~leg_sim.commands.walk_change.change_gaits`)."""
+    from leg_sim.commands.walk_change import change_gaits
+
+    if push is not None:
+        raise InputError(f"--push works with --gait walk or run, not {args.gait}.")
+    if args.estimator:
+        raise InputError(f"--estimator works with --gait walk or run, not {args.gait}.")
+    schedule = _schedule(args)
+    start = CHANGES[args.gait][0]
+    max_time = args.max_time
+    if max_time is None:
+        max_time = 20.0 if start == "run" else schedule[-1][0] + 8.0
+    return change_gaits(course, run_speed=speed, schedule=schedule, start=start,
+                        seed=args.seed, log_path=args.log, blind=args.blind,
+                        max_time=max_time)  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     from leg_sim.commands.walk_run import RUN_SPEED_RANGE, run_biped
 
@@ -227,17 +277,8 @@ def run(args: argparse.Namespace) -> int:
         render.check_video_output(args.video)
         render.check_gl_available()
     course = _checked_course(args.course)
-    if args.gait == "run-walk":
-        from leg_sim.commands.walk_change import change_gaits
-
-        if push is not None:
-            raise InputError("--push works with --gait walk or run, not run-walk.")
-        if args.estimator:
-            raise InputError("--estimator works with --gait walk or run, not run-walk.")
-        check_real("--switch-time", args.switch_time, lo=0.0, hi=1e5, lo_open=True)
-        out = change_gaits(course, run_speed=speed, schedule=((args.switch_time, "walk"),),
-                           start="run", seed=args.seed, log_path=args.log, blind=args.blind,
-                           max_time=20.0 if args.max_time is None else args.max_time)  # fmt: skip
+    if args.gait in CHANGES:
+        out = _change(args, course, speed, push)
     else:
         extra = {}
         if args.gait == "walk":

@@ -3,16 +3,18 @@ generally it changes gait on a schedule (``controllers.walker.gait_change``).
 
 :func:`change_gaits` is the entry point, its summary the keys of ``leg-sim walk``
 (walking's VLO errors over the walking VLOs, running's apex errors over the apexes)
-plus ``switches`` (list of [time s, gait]: when each change was made), ``schedule``
-(the changes asked for) and ``start`` (the first gait). Starting in walk, the run starts
-at a walking VLO as ``leg-sim walk`` does; starting in run, in flight at the running
-apex as ``leg-sim walk --gait run`` does. SI units.
+plus ``switches`` (list of [time s, gait]: when each change was made), ``gait_changes``
+(the same as a list of {``time`` s, ``from``, ``to``}), ``final_gait`` (the gait in force
+at the end), ``schedule`` (the changes asked for) and ``start`` (the first gait).
+Starting in walk, the run starts at a walking VLO as ``leg-sim walk`` does; starting in
+run, in flight at the running apex as ``leg-sim walk --gait run`` does. SI units.
 
 Known limits (measured in :mod:`controllers.walker.gait_change`): the walk after a
 run-to-walk change goes on without a fall from 2.5 or 3 m/s asked at 4 s (seeds 0-3)
 and from 2.5 m/s at 5 s, but 3 of 4 seeds fall asked at 3 s, and within 6 s of the
-switch it is not yet a settled walk (beta +-0.3-0.5 rad); walk to run does not reach a
-running gait.
+switch it is not yet a settled walk (beta +-0.3-0.5 rad). Walk to run (asked at 2 s, to
+2.5 or 3 m/s, seeds 0-3) launches at about 3.15 s and runs to the end (12 s), and walk,
+run from 2 s, walk from 8 or 10 s walks on to the end (6 s after it; 8 of 8).
 """
 
 from __future__ import annotations
@@ -86,5 +88,17 @@ def change_gaits(
         schedule=[list(c) for c in schedule],
         start=start,
         switches=[list(c) for c in ctl.switches],
+        gait_changes=gait_changes(start, ctl.switches),
+        final_gait=ctl.switches[-1][1] if ctl.switches else start,
     )
     return WalkRun(res, ctl, physics, summary)
+
+
+def gait_changes(start: str, switches) -> list[dict]:
+    """The changes made, from ``start`` through ``switches`` ((time s, gait) pairs), as
+    {``time``, ``from``, ``to``} dicts."""
+    out, gait = [], start
+    for time, to in switches:
+        out.append({"time": float(time), "from": gait, "to": to})
+        gait = to
+    return out
