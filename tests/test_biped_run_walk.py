@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from controllers.walker.gait_change import GaitChangeController
@@ -19,9 +18,8 @@ from controllers.walker.run_params import RunGait
 from leg_sim.biped_physics import biped_scene
 from leg_sim.biped_robot import BipedGeometry
 from leg_sim.cli import main
-from leg_sim.commands.walk_change import change_gaits
+from leg_sim.commands.walk_change import change_gaits, phase_fractions
 from leg_sim.validation import InputError
-from leg_sim.walk_metrics import contact_intervals
 
 SWITCH = 4.0
 #: 6 s past the switch (with the pull it replaced, the walk fell 2.0-2.9 s after it).
@@ -47,16 +45,7 @@ def more_run_walks():
 def _fractions(result, start: float, end: float) -> tuple[float, float]:
     """(flight fraction of the time, double-support fraction of the stance time) between
     ``start`` and ``end`` (s), from the touch sensors' events."""
-    loaded = contact_intervals(result.events, ("left", "right"), 0.0, result.end_time, {})
-    grid = np.arange(start, end, 1e-3)
-    on = []
-    for intervals in loaded.values():
-        mask = np.zeros(grid.size, dtype=bool)
-        for a, b in intervals:
-            mask |= (grid >= a) & (grid < b)
-        on.append(mask)
-    some, both = on[0] | on[1], on[0] & on[1]
-    return 1.0 - float(some.mean()), float(both.sum()) / max(float(some.sum()), 1.0)
+    return phase_fractions(result, start, end)
 
 
 def test_the_switch_comes_at_the_first_apex_after_the_asked_time(run_then_walk):

@@ -255,8 +255,10 @@ class GaitChangeController(RunController):
 
     def _apex(self, obs: BipedObservation) -> None:
         if self._wanted(obs.time) == "walk":
+            # The last running landing: at the running deadbeat's angle (the walking
+            # nominal one, flatter, lands the body from the apex faster and brakes it).
+            RunController._apex(self, obs)
             self._switch(obs.time, "walk")
-            self.alpha = self.gaits["walk"].alpha0
             for j in (0, 1):
                 self._past_vlo[j] = False
                 self._push_start[j] = math.inf
