@@ -43,7 +43,7 @@ def _measures(course: str, speed: float, run_at: float, walk_at: float, seed: in
              last_apex=apexes[-1] if apexes else math.nan)  # fmt: skip
     if back > launch + 1.0:
         m["run"] = phase_fractions(out.result, launch + 1.0, back)
-    if m["ok"]:
+    if s["status"] == "timeout":  # (a course's end can come first: "completed")
         m["last"] = phase_fractions(out.result, end - 2.0, end)
     return m
 

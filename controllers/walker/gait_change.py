@@ -2,68 +2,64 @@
 controllers' phase machines on one pair of legs, switched at the events where the two
 gaits meet, through the energy level and the touchdown policy.
 
-* Run to walk, at the first apex after the change's time: the landing leg is aimed at
-  the walking gait's nominal angle; from its touchdown on, the legs run the walking phase
-  machine and the walking deadbeat plans each touchdown, at :data:`TRANSITION_GAIN`
-  until :data:`SETTLE_VLOS` VLOs in a row are settled, then at the gait's own. The apex's
-  energy is the walk's excess until the first VLO measures one; while the excess is over
-  :data:`SHED_WITHIN` the stance leg's screw is a damper on the body's rise
-  (:class:`~controllers.walker.rise_damper.RiseDamper`, :data:`DAMPER_GAIN`).
-  Measured (flat; 14 s; seeds 0-3): from 2.5 m/s asked at 4 s the VLO energy falls 1037
-  -> 968 -> 889 -> 836 -> 820 J and every walk goes on to the end; at 5 s 4 of 4, at 3 s
-  1 of 4 (the run still settling from its start: its first walking stance sheds 170 J
-  and the energy undershoots to 795 J, where the walker's fixed point is unstable); from
-  3 m/s asked at 4 s 1140 J falls to 858 J in 5 VLOs and 4 of 4 go on (13 of 16 in all).
-  The walk is not a settled one within 6 s: beta swings +-0.3-0.5 rad at the VLOs (as
-  after a 20 N s push on the walk) with up to 0.12 flight. Damper gains of 1.0, 2.0, 3.0
-  kept 5, 8, 7 of those 12 from 2.5 m/s (1.5: 8) with the walking deadbeat at its own
-  0.25; with the deadbeat at 0.4, 0.5 or 0.75 for the whole walk 10 of 12 and at 1.0 8
-  (all at 1.5; back to 0.25 once settled, as here: 9 of 12, the gait's own 0.25 walks
-  best once settled, see :mod:`controllers.walker.params`). Limiting each stance's
-  damping to the excess (foot force x nut travel) kept 13 of 16 or fewer.
-  What it replaced: the thrust pulled (``thrust_gain`` N/J of the excess, the nut held
-  at -pull / k1) from the single-support VLO to liftoff; with the thrust an ideal force
-  source that settled from 2.5 m/s at 818 J, but on the screw (seeds 0-3, asked at 4 s)
-  every walk fell 2.0-2.9 s after the switch: the pull stepped in at the VLO dropped
-  the stance leg's force from about 1.9 kN to 0.2 kN within 50 ms, the body left the
-  ground before the other foot landed and that landing threw it up (vz 1.0-1.1 m/s at
-  the next VLO); ramping it in (0.04-0.15 s), pulling on through double support, up to
-  1.8 times the pull or capping it to keep 0.3-0.9 m g on the foot did not help.
-  Slowing the run first (its target lowered to 1.6-2.0 m/s for 2-4 apexes before the
-  switch; the running brake sheds 1033 -> 944 -> 909 J toward 1.5 m/s) left the first
-  walking VLOs' beta at 0.6-0.7, then -0.9 to -1.2 rad with the pull, and the walk fell
-  2.5-5 s after the switch; a lower running apex (0.90-0.95 m) fell sooner; the run
-  itself falls at 2.0 and 2.2 m/s within 3-6 s (its swing timing is the 3 m/s one).
-* Walk to run (works only partly; see below): while a run is wanted the walking
-  thrust's energy target is raised by :data:`BOOST_ENERGY` and its cap lifted to the
-  running one, until a VLO reaches :data:`LAUNCH_SPEED`; there the stance leg pushes as
-  a running stance leg, the swinging leg finishes its walking swing, and from the first
-  flight's apex the running deadbeat plans each touchdown for the energy that stance
-  will add (up to ``energy_step`` per apex), so the speed climbs over a few steps. The
-  walk's thrust can only extend the upper spring from its compression, about 3 cm in a
-  walking stance: 3000 N from a walking VLO added 15 J, and a walking target raised to
-  1000 J levels off at about 850 J (1.45 m/s, 3 % flight); running at 2.5 m/s needs
-  1035 J. From the launch at 1.5 m/s (flat, seed 0, default settings) the running
-  steps reach 2.8 m/s (target 2.5) or 3.3 m/s (target 3) within 2.5-3 s, but the slow
-  first flights' apexes overshoot (1.1-1.2 m), the torso pitches up to 0.5-0.7 rad in
-  them, and the run falls 2.5-3.2 s after the launch. With ``swing_time`` 0.5 s,
-  ``energy_step`` 30 J and ``alpha_step`` 0.1 rad it keeps going for 12 s, but as a
-  mix of hops and steps (apexes 1.0-1.33 m at 1.3-2.8 m/s, pitch rms 0.21 rad), no
-  running gait. With the running brake, replanning and the run-to-walk damper (seed 0,
-  run at 2.5 m/s asked at 3 s): the launch stance (from a VLO of 851 J) adds 0.2 m/s
-  (1.46 to 1.67) but no flight; the walking swing leg lands at its 69 deg ahead of the
-  body falling at 0.7 m/s, and that stance brakes it to 1.07 m/s while its push throws
-  it up (vz 1.08 m/s): the first apex is 1.04 m at 1.03 m/s, the running deadbeat plans
-  83-87 deg (a hop in place) and a rotor touches the ground 2 s after the launch.
-  Ramping the running target up from the apex's speed (0.2 or 0.4 m/s an apex) falls at
-  the same time; landing that leg at 72-81 deg keeps 1.3-1.8 m/s at the first apex but
-  the run falls 0.8-2.5 s after the launch. The gap is the speeds between the walk's top
-  (about 1.5 m/s) and the slowest run the running controller holds (2.5 m/s; at 2.0 m/s
-  it falls within 1.4-3.2 s with ``swing_time`` 0.45, 0.5 or 0.7 s, 6.1 s with 0.6).
+* Run to walk, at the first apex after the change's time: the landing leg is aimed by
+  the running deadbeat (as a running landing); from its touchdown on, the legs run the
+  walking phase machine and the walking deadbeat plans each touchdown, at
+  :data:`TRANSITION_GAIN` until :data:`SETTLE_VLOS` VLOs in a row are settled, then at
+  the gait's own. The apex's energy is the walk's excess until the first VLO measures
+  one; while the excess is over :data:`SHED_WITHIN` the stance leg's screw is a damper
+  on the body's rise (:class:`~controllers.walker.rise_damper.RiseDamper`,
+  :data:`DAMPER_GAIN`). Measured (flat, 14 s, seeds 0-3): from 2.5 m/s asked at 3, 4, 5
+  s 4, 4, 3 of 4 walk on to the end, from 3 m/s 4, 4, 4 (23 of 24; the VLO energy from
+  2.5 m/s asked at 4 s: 1038 -> 1017 -> 949 -> 902 -> 855 -> 809 J, from 3 m/s 1140 ->
+  812 J in 7 VLOs; the last 2 s double support 0.32-0.36, no flight, beta 0.01-0.08 rad
+  at the last VLOs). The landing was aimed at the walking nominal angle (69 deg) before:
+  21 of 24 on that grid (from 2.5 m/s at 3 s 1 of 4), and from the slow run of a walk to
+  run (apex 1.05 m, 1.9 m/s) that landing came down at 1.6 m/s and braked the body to 1
+  m/s (walk-run-walk back at 6 s: 1 of 4 walked on, now 3 of 4). Damper gains of 1.0-3.0
+  kept 5-8 of 12 from 2.5 m/s with the walking deadbeat at its own 0.25; the deadbeat at
+  0.4-0.75 for the whole walk 10 of 12. What the damper replaced: the thrust pulled
+  (N/J of the excess) from the single-support VLO to liftoff; on the screw every walk
+  fell 2.0-2.9 s after the switch (the pull stepped in at the VLO dropped the stance
+  leg's force from 1.9 to 0.2 kN within 50 ms, the body left the ground before the
+  other foot landed); ramping it in, pulling through double support or capping it did
+  not help, nor did slowing the run first with it.
+* Walk to run, from the change's time: (1) the walk speeds up: the push-off's energy
+  goal (the return map's, or the gait's) is raised by :data:`BOOST_ENERGY` and its cap
+  lifted to the running one (818 -> 832 -> 845 J, 1.13 -> 1.28 -> 1.41 m/s at the VLOs:
+  two strides); (2) at the first VLO at :data:`LAUNCH_SPEED` or more the legs go to the
+  running phase machine: the stance leg pushes as a running one, the swinging leg is
+  aimed by the running deadbeat from that VLO taken as an apex (73 deg), and the leg
+  that lifts with the body falling (no flight before the other's landing) swings one
+  template flight shorter (:meth:`_fall_time`, at least :data:`MIN_SWING`); (3) the
+  run's target speed starts :data:`SPEED_STEP` above the launch's and climbs that much
+  an apex (from the speed met, if higher) to the run's own, its apex height and swing
+  time those of :func:`~controllers.walker.run_params.run_gait_for_speed` (the slow run
+  below 2 m/s, the default from 2.5). Measured (flat, seeds 0-3, ``scripts/
+  walk_run_walk.py``): asked at 2 s, the launch at 3.15 s from 1.41 m/s (asked at 1, 3,
+  5 s: 2.24, 4.06, 5.90 s), the first apex 1.02 m at 1.45 m/s (seed 0), 2.6 m/s by 9 s,
+  no fall to 10 s (asked at 1, 2, 3 or 5 s, to 2.5 or 3 m/s: 20 of 20; flight 0.45 and
+  no double support from a second after the launch); walk, run from 2 s, walk again at
+  7, 8 or 10 s: 4 of 4 each walk on 6 s past it (double support 0.33-0.40 of the last 2
+  s, flight 0-0.10), at 6 s (the run at 1.9 m/s, still the slow run) 3 of 4 (to 3 m/s
+  the same rollouts until the ramp passes 2.5 m/s near 9 s, and 4 of 4 back at 10 s).
+  Not flat (back at 8 s): on the rough courses (2 and 3 cm) 3 and 2 of 4 run on to the
+  course's end; on biped_slope the launch comes on the 5 % slope up and all 4 fall 1.6
+  s after it (the run alone at 2.5 m/s meets the slope at 3 m too and a rotor touches it
+  at 4.5 m: running was built and measured on flat ground only).
+  What each part answers (seed 0): the walking gait's raised energy alone moved nothing
+  (the thrust aims at the planner's goal); launched with the swinging leg at the walking
+  69 deg it landed with the body falling at 0.8 m/s, that stance braked it to 1.1 m/s
+  and threw it up (1.03 m apex), the deadbeat planned a hop (82 deg) and it fell 1 s
+  later; aimed at 73 deg but with the trailing leg's full 0.7 s swing, that leg was not
+  out when its foot met the ground (hip at 0.81 m, falling at 1.6 m/s) and a rotor hit
+  at 4.3 s. Before the slow run the run held no speed under 2.5 m/s (its swing timing
+  the 3 m/s one: see :mod:`controllers.walker.run_params`), and the launch, 1.5 m/s at
+  best, fell 2-3 s after it.
 
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
-running one 0.6 s), so a leg in the air at a switch is not thrown to another path.
-Units: s, J, rad, m/s.
+running one the run gait's), so a leg in the air at a switch is not thrown to another
+path. Units: s, J, rad, m/s.
 """
 
 from __future__ import annotations
@@ -82,11 +78,14 @@ from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.validation import InputError
 
 GAIT_NAMES = ("walk", "run")
-#: The walking VLO speed (m/s) from which a run is launched.
+#: The walking VLO speed (m/s) from which a run is launched (the walk's fitted fixed
+#: points end near 1.1 m/s; sped up it reaches about 1.45 m/s).
 LAUNCH_SPEED = 1.35
+#: The shortest swing (s) of a launch's trailing leg.
 MIN_SWING = 0.3
+#: The running target's climb (m/s) an apex after a launch.
 SPEED_STEP = 0.1
-#: How much (J) the walking energy target is raised while a run is wanted.
+#: How much (J) the walking energy goal is raised while a run is wanted.
 BOOST_ENERGY = 200.0
 #: After a run: the rise damper's gain (m/s of nut per m/s of rise), the VLO energy
 #: excess (J) above which it acts, the walking deadbeat's gain until the walk has
@@ -239,7 +238,6 @@ class GaitChangeController(RunController):
         self._step_limited = False
         self._plan(obs.time, y, v, self.slip.energy(y, v))
         self.apexes.pop()
-        self._step_limited = False
         self._launching = True
 
     def _count_settled(self) -> None:

@@ -20,8 +20,8 @@ fell in 4 s; (1500, 150) holds 0.028 rad rms, and leaving the swing hip's reacti
 the PD (``swing_share`` = 0) did better than cancelling it (0.09 rad rms at 1). The
 learned apex miss at 0.3 per apex oscillated at 2.5 m/s (fell at 3.6 s), none left 1.3
 cm apex error at 3 m/s; 0.1 runs 2.5, 3.0 and 3.5 m/s (6 mm at 3 m/s). At 2.0 m/s the run
-falls within 4 s (the swing timing is the 3 m/s one). (Those were measured with the thrust
-an ideal force source.)
+falls within 4 s (the swing timing is the 3 m/s one; :data:`SLOW_RUN` holds it). (Those
+were measured with the thrust an ideal force source.)
 
 The thrust on the leg's series ball screw (its nut servoed to thrust / k1, k1 = 28 kN/m,
 74 kg of rotor reflected to the nut). The same settings (bias 300 N, 10 N/J) fell at 2.5
