@@ -217,6 +217,7 @@ class GaitChangeController(RunController):
         if self._settled is not None:
             self._count_settled()
         if self._wanted(obs.time) != "run":
+            self.gait = self.gaits["walk"]  # (a speed-up asked off before its launch)
             return
         speed = self.planner.template.vlo_speed(self._vlo_energy, y)
         if speed < LAUNCH_SPEED:

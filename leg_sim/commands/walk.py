@@ -1,5 +1,7 @@
 """``leg-sim walk``: walk the biped over a course with the walking controller (with
-``--gait run``, run it with the running controller: :mod:`leg_sim.commands.walk_run`).
+``--gait run``, run it with the running controller: :mod:`leg_sim.commands.walk_run`;
+with ``--gait run-walk``, ``walk-run`` or ``walk-run-walk``, change gait on command:
+:mod:`leg_sim.commands.walk_change`).
 
 This module wires the biped (``leg_sim.biped_physics``) to its controller
 (``controllers.walker``); :func:`walk` is the reusable entry point, :func:`summarize`
@@ -152,7 +154,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=real, default=None,
                         help=f"walking speed at VLO, m/s, in [{SPEED_RANGE[0]:g}, "
                         f"{SPEED_RANGE[1]:g}] (default {DEFAULT_SPEED['walk']:g}); running "
-                        "speed at the apex with --gait run")  # fmt: skip
+                        "speed at the apex with --gait run and the gait changes (whose "
+                        "walks are at 1.1 m/s)")  # fmt: skip
     parser.add_argument("--switch-time", type=real, default=None, metavar="T",
                         help="with a gait change (run-walk, walk-run, walk-run-walk): "
                         "when the first change is asked for, s (default 4; 2 for "
