@@ -134,9 +134,10 @@ class GaitChangeController(RunController):
         self._settled: int | None = None
         #: From a walk-to-run launch to the run's first apex.
         self._launching = False
-        #: Whether the run's target speed still climbs, and the run's own speed (m/s).
+        #: Whether the run's target speed still climbs (after a launch), toward the run
+        #: gait asked for.
         self._ramping = False
-        self._run_goal: float | None = None
+        self._run_asked = run_gait
         #: (time s, gait) of each switch made.
         self.switches: list[tuple[float, str]] = []
         if start == "walk":
@@ -280,12 +281,11 @@ class GaitChangeController(RunController):
         """After a walk-to-run launch, at an apex at ``speed`` (m/s): the run's target
         speed steps :data:`SPEED_STEP` above the speed asked or met, up to the run's
         own, with the gait for that speed (:func:`run_gait_for_speed`)."""
-        goal = self.gaits["run"].run_speed if self._run_goal is None else self._run_goal
-        self._run_goal = goal
+        goal = self._run_asked.run_speed
         asked = self.gait.run_speed if self._ramping else speed
         asked = min(max(asked, speed) + SPEED_STEP, goal)
         self._ramping = asked < goal
-        self.gait = self.gaits["run"] = run_gait_for_speed(self.gaits["run"], asked)
+        self.gait = self.gaits["run"] = run_gait_for_speed(self._run_asked, asked)
 
     def _fall_time(self, alpha: float) -> float:
         """The template's fall (s) from the running apex aimed at to a touchdown at

@@ -136,11 +136,10 @@ BLEND_SPEEDS = (2.0, 2.5)
 
 def run_gait_for_speed(gait: RunGait, speed: float) -> RunGait:
     """``gait`` asked to run at ``speed`` (m/s): below :data:`BLEND_SPEEDS` with the
-    slow run's apex height and swing time (:data:`SLOW_RUN`), above with the default
-    RunGait's, linear in the speed between."""
+    slow run's apex height and swing time (:data:`SLOW_RUN`), above with ``gait``'s own,
+    linear in the speed between."""
     lo, hi = BLEND_SPEEDS
     w = min(max((speed - lo) / (hi - lo), 0.0), 1.0)
-    base = RunGait()
-    height = SLOW_RUN[0] + w * (base.apex_height - SLOW_RUN[0])
-    swing = SLOW_RUN[1] + w * (base.swing_time - SLOW_RUN[1])
+    height = SLOW_RUN[0] + w * (gait.apex_height - SLOW_RUN[0])
+    swing = SLOW_RUN[1] + w * (gait.swing_time - SLOW_RUN[1])
     return replace(gait, run_speed=speed, apex_height=height, swing_time=swing)
