@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from controllers.deadbeat import solver
 from leg_sim.templates.slip import (
     MAX_HEIGHT,
     MAX_SPEED,
@@ -40,6 +41,7 @@ from leg_sim.templates.slip import (
     R_SPEED,
     R_STATUS,
     R_TOUCHDOWN_TIME,
+    RESULT_FIELDS,
     STATUS_NAMES,
     SlipParams,
     apex_map_kernel,
@@ -51,7 +53,7 @@ ALPHA_SEARCH = (math.radians(20.0), math.radians(88.0))
 #: Coarse scan step before the Brent refinement (rad).
 ALPHA_SCAN_STEP = math.radians(2.0)
 #: A solution counts as feasible when the predicted apex is this close to the target (m).
-FEASIBLE_TOL = 1e-6
+FEASIBLE_TOL = solver.FEASIBLE_TOL
 
 
 @dataclass(frozen=True)
@@ -192,6 +194,33 @@ def running_deadbeat(
         is used only if there is no other. Infeasible targets give the closest reachable next
         apex height with ``feasible=False``.
     """
+    setup = _setup(params, apex_height, speed, ground_height, target_apex, target_speed,
+                   alpha_bounds, dt_factor)  # fmt: skip
+    if isinstance(setup, RunningDeadbeat):
+        return setup
+    fmap, grid, yt = setup
+    outs = np.empty((grid.size, len(RESULT_FIELDS)))
+    out = np.empty(len(RESULT_FIELDS))
+    found, a = solver.solve(grid, fmap.y0, fmap.v0, fmap.h, yt, fmap.mode, fmap.dE,
+                            fmap.args, outs, out)  # fmt: skip
+    if found == solver.FOUND:
+        return deadbeat_decision(a, out, True, "ok")
+    if found == solver.NO_VALID_STEP:
+        return _no_valid_step(grid, outs, fmap.mode)
+    if found == solver.CLOSEST:
+        return _closest_decision(a, out, yt)
+    # A root finder did not converge: the SciPy procedure raises SciPy's error.
+    return running_deadbeat_reference(
+        params, apex_height, speed, ground_height, target_apex, target_speed,
+        alpha_bounds=alpha_bounds, dt_factor=dt_factor,
+    )  # fmt: skip
+
+
+def _setup(params, apex_height, speed, ground_height, target_apex, target_speed,
+           alpha_bounds, dt_factor):  # fmt: skip
+    """The checked inputs of :func:`running_deadbeat`: its answer when there is nothing to
+    search (a wild state), else (the apex map at the state, the scan grid rad, the
+    target m)."""
     y0, v0, h, yt, vt = check_deadbeat_state(
         params, apex_height, speed, ground_height, target_apex, target_speed
     )
@@ -215,7 +244,29 @@ def running_deadbeat(
     dE = required_energy_input(params, y0, v0, h, yt, vt) if energy_mode else 0.0
     fmap = ApexMapAt(params, y0, v0, h, energy_mode, dE, dt_factor)
     n = max(3, int(math.ceil((a_hi - a_lo) / ALPHA_SCAN_STEP)) + 1)
-    grid = np.linspace(a_lo, a_hi, n)
+    return fmap, np.linspace(a_lo, a_hi, n), yt
+
+
+def running_deadbeat_reference(
+    params: SlipParams,
+    apex_height: float,
+    speed: float,
+    ground_height: float,
+    target_apex: float,
+    target_speed: float | None = None,
+    *,
+    alpha_bounds: tuple[float, float] = ALPHA_SEARCH,
+    dt_factor: float = 1.0,
+) -> RunningDeadbeat:
+    """:func:`running_deadbeat`'s procedure in Python with SciPy's root finders (the
+    reference its compiled search, :mod:`controllers.deadbeat.solver`, matches bit for
+    bit; ~5x slower)."""
+    setup = _setup(params, apex_height, speed, ground_height, target_apex, target_speed,
+                   alpha_bounds, dt_factor)  # fmt: skip
+    if isinstance(setup, RunningDeadbeat):
+        return setup
+    fmap, grid, yt = setup
+    energy_mode = fmap.mode
     outs = [fmap(a) for a in grid]
     use = np.array([fmap.usable(o) for o in outs])
     err = np.array([o[R_APEX_HEIGHT] - yt if u else np.nan for o, u in zip(outs, use, strict=True)])
@@ -280,10 +331,15 @@ def _closest_apex(fmap: ApexMapAt, grid, err, yt: float) -> RunningDeadbeat:
         g, bounds=(grid[lo_i], grid[hi_i]), method="bounded", options={"xatol": 1e-10}
     )
     a_best = float(r.x) if r.fun <= abs(err[i]) else float(grid[i])
-    out = fmap(a_best)
+    return _closest_decision(a_best, fmap(a_best), yt)
+
+
+def _closest_decision(alpha: float, out, yt: float) -> RunningDeadbeat:
+    """The infeasible decision of the closest angle ``alpha`` (rad; ``out`` its map's
+    result) to the target ``yt`` (m)."""
     side = "above" if out[R_APEX_HEIGHT] > yt else "below"
     return deadbeat_decision(
-        a_best,
+        alpha,
         out,
         False,
         f"target apex unreachable; closest next apex is {out[R_APEX_HEIGHT]:.4f} m ({side})",

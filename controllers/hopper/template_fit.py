@@ -26,11 +26,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from controllers.hopper.kinematics import lumped_masses
 from controllers.hopper.stance_physics import stance_losses
 from leg_sim.templates.slip import (
     MAX_STANCE_HALF_PERIODS,
-    R_APEX_HEIGHT,
+    RESULT_FIELDS,
     SlipParams,
     apex_map_kernel,
     apex_result,
@@ -136,7 +138,8 @@ class WarmDeadbeat:
 
     Consecutive hops ask nearly the same question, so a secant iteration on the touchdown
     angle started from the previous answer converges in a few evaluations of the apex map
-    (~0.2 ms instead of the full scan's ~2 ms). The answer is accepted only when it meets
+    (one compiled call, :func:`controllers.deadbeat.solver.warm_secant`; ~30 us instead
+    of the full search's ~0.3 ms). The answer is accepted only when it meets
     the target to ``FEASIBLE_TOL`` on the ordinary (falling) branch of the map; anything
     else falls back to the full solver, so the decisions are the solver's. Both step stance
     :data:`CONTROL_DT_FACTOR` times coarser than the accurate map.
@@ -151,12 +154,12 @@ class WarmDeadbeat:
     def __call__(self, params, apex_height, speed, ground_height, target_apex, target_speed=None):
         from controllers.deadbeat.running import (
             ALPHA_SEARCH,
-            FEASIBLE_TOL,
             ApexMapAt,
             deadbeat_decision,
             required_energy_input,
             running_deadbeat,
         )
+        from controllers.deadbeat.solver import warm_secant
 
         y0, v0, h, yt = float(apex_height), float(speed), float(ground_height), float(target_apex)
         vt = None if target_speed is None else float(target_speed)
@@ -164,39 +167,17 @@ class WarmDeadbeat:
             mode = vt is not None
             dE = required_energy_input(params, y0, v0, h, yt, vt) if mode else 0.0
             # The coarser stance step of CONTROL_DT_FACTOR.
-            fmap = ApexMapAt(params, y0, v0, h, mode, dE, CONTROL_DT_FACTOR)
+            tp = ApexMapAt(params, y0, v0, h, mode, dE, CONTROL_DT_FACTOR).args
+            slope0 = math.nan if self.last_slope is None else self.last_slope
+            out = np.empty(len(RESULT_FIELDS))
             lo, hi = ALPHA_SEARCH
-
-            def f(a):
-                o = fmap(a)
-                return (o[R_APEX_HEIGHT] - yt if fmap.usable(o) else math.nan), o
-
-            a0 = self.last_alpha
-            f0, o0 = f(a0)
-            slope0 = self.last_slope
-            if math.isfinite(f0) and slope0 is not None and slope0 < 0.0:
-                a1 = min(max(a0 - f0 / slope0, lo), hi)  # Newton step with the last slope
-                if abs(a1 - a0) < 1e-9:
-                    a1 = a0 - 1e-4
-            else:
-                a1 = a0 - 0.01
-            f1, o1 = f(a1)
-            for _ in range(self.max_iter):
-                if not (math.isfinite(f0) and math.isfinite(f1)) or f1 == f0:
-                    break
-                slope = (f1 - f0) / (a1 - a0)
-                if slope >= 0.0:  # rising branch: let the exact solver choose
-                    break
-                a2 = a1 - f1 / slope
-                if not lo <= a2 <= hi:
-                    break
-                a0, f0 = a1, f1
-                a1 = a2
-                f1, o1 = f(a1)
-                if math.isfinite(f1) and abs(f1) <= 0.1 * FEASIBLE_TOL:
-                    self.last_alpha = a1
-                    self.last_slope = slope
-                    return deadbeat_decision(a1, o1, True, "ok")
+            ok, a, slope = warm_secant(
+                self.last_alpha, slope0, lo, hi, self.max_iter, y0, v0, h, yt, mode, dE, tp, out
+            )
+            if ok:
+                self.last_alpha = a
+                self.last_slope = slope
+                return deadbeat_decision(a, out, True, "ok")
         self.fallbacks += 1
         r = running_deadbeat(params, y0, v0, h, yt, vt, dt_factor=CONTROL_DT_FACTOR)
         if r.feasible:
