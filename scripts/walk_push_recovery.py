@@ -11,6 +11,11 @@
    and the same count against the band just measured (the gait's own: they differ
    for ``--template``), with the stabiliser on the biped's return map (the default) or
    the walker template's deadbeat instead (``--template``).
+3. What keeps a push out of the band: per VLO after the push, each state component's
+   deviation from the pre-push mean in units of the band just measured (the mean over
+   the seeds of its absolute value), the VLO energy over the pre-push mean (J) and the
+   touchdown brake the controller set there (cm, :mod:`controllers.walker.params`,
+   "Pushes"), for the largest push.
 
 Run ``python scripts/walk_push_recovery.py`` (a few minutes).
 """
@@ -24,6 +29,9 @@ import numpy as np
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
 from leg_sim.commands.walk_summary import SETTLE_REFERENCE, push_summary_of
+
+#: VLOs after a push the excursions are listed for.
+LISTED = 8
 
 #: The VLO the band is measured from (the start's transient before it).
 BAND_FROM = 8
@@ -60,6 +68,30 @@ def mid_stance_time(wrap, seed: int, near: float = 5.0) -> float:
     return float(times[np.argmin(np.abs(times - near))])
 
 
+def excursions(run, push, own: np.ndarray) -> np.ndarray:
+    """Rows per VLO after ``push`` (the first :data:`LISTED`): |y|, |beta|, |speed|
+    deviation from the pre-push mean in band units (``own``), the energy over the
+    pre-push mean (J) and the brake set at that VLO (cm; 0: none)."""
+    times, states = vlo_states(run)
+    energy = np.array([r.energy for r in run.controller.planner.records])
+    before = times <= push.time
+    ref = states[before][-SETTLE_REFERENCE:].mean(axis=0)
+    e_ref = energy[before][-SETTLE_REFERENCE:].mean()
+    brakes = dict(run.controller.push_brakes)
+    after = np.flatnonzero(~before)[:LISTED]
+    return np.array([(*np.abs(states[k] - ref) / own, energy[k] - e_ref,
+                      100.0 * brakes.get(float(times[k]), 0.0)) for k in after])  # fmt: skip
+
+
+def print_excursions(rows: list[np.ndarray], impulse: float) -> None:
+    """The seeds' mean of :func:`excursions`' rows."""
+    mean = np.mean(rows, axis=0)
+    print(f"{impulse:.0f} N s, mean over seeds per VLO after the push: "
+          "|y|, |beta|, |speed| in bands; E - E_before (J); brake (cm)")  # fmt: skip
+    for k, row in enumerate(mean, start=1):
+        print(f"  {k}: " + "  ".join(f"{v:6.1f}" for v in row))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=6)
@@ -71,14 +103,16 @@ def main(argv=None) -> int:
     print("band (y m, beta rad, speed m/s):", np.array2string(own, precision=5))
     print("per seed: status, recovery_strides, the count against the band above")
     for impulse in (5.0, 10.0, 20.0):
-        counts = []
+        counts, rows = [], []
         for seed in range(args.seeds):
             when = mid_stance_time(wrap, seed)
             push = TorsoPush(impulse, when)
             run = walk(None, seed=seed, max_time=when + 12.0, wrap=wrap, push=push)
             mine = push_summary_of(vlo_states(run), push, band=own)["recovery_strides"]
             counts.append((run.summary["status"], run.summary["push"]["recovery_strides"], mine))
+            rows.append(excursions(run, push, own))
         print(f"{impulse:4.0f} N s: " + ", ".join(f"{s}:{c}/{m}" for s, c, m in counts))
+    print_excursions(rows, impulse)
     return 0
 
 

@@ -69,12 +69,23 @@ def test_an_unpushed_walk_stays_within_the_recovery_band():
     (a seed the band was not measured on) keeps every VLO after the start within it of
     the mean of the VLOs before."""
     run = walk(None, seed=8, max_time=20.0)
+    assert run.controller.push_brakes == []  # the gait's own noise never brakes
     recs = run.controller.planner.records
     tpl = run.controller.planner.template
     states = np.array([(r.y, r.beta, tpl.vlo_speed(r.energy, r.y)) for r in recs])
     for k in range(8, len(states)):
         ref = states[k - SETTLE_REFERENCE : k].mean(axis=0)
         assert np.all(np.abs(states[k] - ref) <= RECOVERY_BAND), (k, states[k] - ref)
+
+
+def test_no_landing_brakes_for_a_push_on_the_unpushed_courses():
+    """The rough course's bumps and the slope's ramps move the VLO energy (up to 1.8 J
+    and 3.3 J over the fixed point's on seed 0), well under the push gate: no landing
+    brakes for a push."""
+    for course in ("biped_rough", "biped_slope"):
+        run = walk(course, seed=0, max_time=12.0)
+        assert run.summary["status"] in ("timeout", "completed")
+        assert run.controller.push_brakes == [], course
 
 
 def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
@@ -88,9 +99,49 @@ def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
 
 def test_a_20_n_s_push_at_mid_stance_is_walked_off(capsys):
     """``leg-sim walk --push 20 --push-time 5``: the 0.1 s push spans the mid-stance VLO
-    at 5.06 s; the biped walks on and is back within its noise band after 13 strides
-    (measured; the walker template's deadbeat alone: not within the 12 s left)."""
+    at 5.06 s; the biped walks on and is back within its noise band after 9 strides
+    (measured; 13 without the touchdown brake; the walker template's deadbeat alone: not
+    within the 12 s left)."""
     rc = main(["walk", "--push", "20", "--push-time", "5", "--max-time", "17", "--json"])
     s = json.loads(capsys.readouterr().out)
     assert rc == 0 and s["status"] == "timeout"
-    assert s["push"]["recovery_strides"] is not None and s["push"]["recovery_strides"] <= 14
+    assert s["push"]["recovery_strides"] is not None and s["push"]["recovery_strides"] <= 10
+
+
+def _energy_after(run, time: float) -> float:
+    """The measured energy (J) at the first VLO after ``time`` (s)."""
+    return next(r.energy for r in run.controller.planner.records if r.time > time)
+
+
+def test_a_push_brakes_the_next_landing_and_sheds_its_energy_within_a_stride():
+    """A 20 N s push starting just after a mid-stance VLO (seed 1, 5.053 s): the first
+    VLO after it, 20-25 J over the gait's, brakes the coming landing, the only landing
+    braked; the VLO after that is back within the push gate of the return map's fixed
+    point, where the same walk without the brake is still over 10 J above it. Walked
+    on to the end either way."""
+    push = TorsoPush(20.0, 5.053)
+    braked = walk(None, seed=1, max_time=7.5, push=push)
+    unbraked = walk(None, seed=1, max_time=7.5, push=push, gait_overrides={"push_brake_max": 0.0})
+    ctl = braked.controller
+    fixed = float(ctl.planner.stabiliser.rmap.fixed_point[2])
+    first = next(r for r in ctl.planner.records if r.time > push.time)
+    assert 20.0 < first.energy - fixed < 30.0
+    assert [t for t, _ in ctl.push_brakes] == [first.time]
+    assert 0.03 < ctl.push_brakes[0][1] <= ctl.gait.push_brake_max
+    assert unbraked.controller.push_brakes == []
+    after = _energy_after(braked, first.time) - fixed
+    assert abs(after) < ctl.gait.push_gate
+    assert _energy_after(unbraked, first.time) - fixed > 10.0
+    assert braked.summary["status"] == unbraked.summary["status"] == "timeout"
+
+
+def test_20_n_s_pushes_recover_faster_with_the_brake_on_two_seeds():
+    """The script's push (20 N s from the mid-stance VLO nearest 5 s) on seeds 0 and 2:
+    back within the band in at most 12 strides with the brake (measured 11), 13 without
+    (before it: 13 on all six seeds of ``scripts/walk_push_recovery.py``)."""
+    for seed in (0, 2):
+        push = TorsoPush(20.0, 5.053)
+        run = walk(None, seed=seed, max_time=push.time + 12.0, push=push)
+        assert run.summary["status"] == "timeout"
+        strides = run.summary["push"]["recovery_strides"]
+        assert strides is not None and strides <= 12, (seed, strides)

@@ -38,8 +38,12 @@ landing's load, the leg's heaviest, doing about (load) x (brake) of negative wor
 screw's travel covers it: a landing's offset going down is about 0, and the brake is
 taken back before the stance's own retraction gets deep.
 
+A push's brake. The controller also brakes the landing after a push (a VLO energy well
+above the gait's, :mod:`controllers.walker.params`, "Pushes"), on any ground, with or
+without a map.
+
 Heights are read only from the course map (``terrain``, ``h(x)`` in m); without one
-(``--blind``) every offset is 0 and the walk is the flat one.
+(``--blind``) every offset is 0 (but a push's brake) and the walk is the flat one.
 """
 
 from __future__ import annotations
@@ -225,6 +229,13 @@ class VirtualGround:
         self._landed = (alpha, self._line, landed)
         return landed
 
+    def _braking(self, i: int, stance: bool, time: float) -> bool:
+        """Whether leg ``i``'s nut carries a brake at ``time`` (s): in stance one not yet
+        taken back, in swing the coming landing's."""
+        if stance:
+            return self._brake[i] > 0.0 and time - self._touch_time[i] < self.brake_time
+        return self.brake > 0.0
+
     def offset(self, i: int, stance: bool, time: float, hip_x: float, hip_vx: float,
                axis: float, alpha: float) -> tuple[float, float]:  # fmt: skip
         """Leg ``i``'s nut offset (m, in [-limit, raise_limit]) and its rate (m/s) at
@@ -234,8 +245,9 @@ class VirtualGround:
         the foothold's height times ``axis``, the cosine of the leg's angle from the
         vertical; in swing it is :meth:`landing`'s for the touchdown angle ``alpha``
         (rad), reached from the liftoff's offset by a minimum-jerk move over
-        ``retract_time``."""
-        if self.terrain is None:
+        ``retract_time``. Without a map every offset is 0 but a landing's brake's."""
+        if self.terrain is None and not self._braking(i, stance, time):
+            self.last_offset[i] = 0.0
             return 0.0, 0.0
         if stance:
             base, dx = self.foot_height[i], 1e-3

@@ -13,7 +13,8 @@ Phases of a leg (``phase`` is logged as ``<left>/<right>``):
   lengthens going up and shortens under load going down, so that the hip walks over a
   virtual ground as over flat ground; the swing leg is shortened for the foothold ahead.
   A landing planned (at the VLO before it) ahead of a step down brakes: its nut lands
-  extended by ``brake_drop`` and retracts under the load over ``brake_time``.
+  extended by ``brake_drop`` and retracts under the load over ``brake_time``; so does
+  one after a push (:meth:`WalkController._push_brake`).
 * ``swing``: the foot lifted after the other leg took the load (its force fell below
   ``load`` while the other foot is loaded); the knee folds (``clearance``) and the hip
   swings the leg toward the touchdown angle, on paths smooth enough for the geared
@@ -49,6 +50,7 @@ from controllers.walker.climb import VirtualGround
 from controllers.walker.footholds import FootholdPlanner
 from controllers.walker.kinematics import hip_for_leg_angle, knee_for_length, sole_offset
 from controllers.walker.params import WalkGait
+from controllers.walker.stabiliser import Stabiliser
 from controllers.walker.vlo import VloPlanner
 from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.rollout_types import JointCommand
@@ -141,6 +143,8 @@ class WalkController:
         )
         #: Steers each foothold on stairs into the usable part of its tread.
         self.footholds = FootholdPlanner()
+        #: (VLO time s, brake m) of each landing braked after a push (:meth:`_push_brake`).
+        self.push_brakes: list[tuple[float, float]] = []
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -245,18 +249,34 @@ class WalkController:
         ground, plan = self.ground, self.footholds
         steer = bool(self.gait.foothold_steering and ground.feet)
         steer = steer and plan.near_edges(ground.terrain, ground.feet[-1][0])
-        self.alpha = self.planner.plan(obs.time, y, vx, vz, stabilise=not steer)
+        brake = 0.0 if steer else self._push_brake()
+        shed = brake * self.gait.push_brake_work  # J the stabiliser plans as gone
+        self.alpha = self.planner.plan(obs.time, y, vx, vz, not steer, shed)
         self._past_vlo[i] = True
+        ground.brake = brake
+        if brake > 0.0:
+            self.push_brakes.append((obs.time, brake))
         if ground.terrain is not None and ground.feet:
             # A step down ahead: the coming landing brakes (climb.VirtualGround.brake).
             drop = ground.feet[-1][1] - ground.next_height()
-            ground.brake = self.gait.brake_drop if drop > self.gait.stair_rise else 0.0
+            if drop > self.gait.stair_rise:
+                ground.brake = self.gait.brake_drop
         if steer:
             energy = self._vlo_energy + self.gait.energy_offset
             beta = math.atan2(vz, vx)
             self.alpha, aim = plan.steer(ground.terrain, self.template, ground.feet[-1][0],
                                          energy, (y, beta), self.alpha)  # fmt: skip
             ground.aim(aim)
+
+    def _push_brake(self) -> float:
+        """The coming landing's brake (m) after a push (:mod:`~controllers.walker.params`,
+        "Pushes"): the VLO energy's excess over the return map's fixed point, if over
+        ``push_gate``, over ``push_brake_work``, at most ``push_brake_max``; else 0."""
+        stab, g = self.planner.stabiliser, self.gait
+        if not isinstance(stab, Stabiliser):
+            return 0.0
+        excess = self._vlo_energy - float(stab.rmap.fixed_point[2])
+        return min(excess / g.push_brake_work, g.push_brake_max) if excess > g.push_gate else 0.0
 
     def _stance(self, i: int, hip_torque: float, time: float) -> None:
         cmd, g = self.command, self.gait

@@ -106,6 +106,25 @@ class WalkGait:
     a riser); 5.56-6.70 m (before the brake) with a 0.04 m margin and the steering's
     span 0.08 rad; 3.60-4.39 m without the steering (0.04 m margin); 3.76-4.25 m with
     none of this.
+
+    Pushes (where the return map's stabiliser plans: :mod:`controllers.walker.stabiliser`):
+    a VLO whose measured energy is more than ``push_gate`` (J) above the map's fixed
+    point is taken as a push (the walk's own excess stays under 0.7 J on flat ground,
+    1.8 J on the rough course and 3.3 J on the slope, seed 0; a 20 N s push shows 12-24 J):
+    the coming landing brakes as a stairs landing does, its nut extended by the excess
+    over ``push_brake_work`` (J/m, what a brake sheds per metre of it) up to
+    ``push_brake_max`` (m), and the stabiliser plans with that energy taken
+    (:meth:`controllers.walker.vlo.VloPlanner.plan`'s ``shed``). Measured with one
+    landing braked (seed 0, the touchdown angle the stabiliser's): unpushed, the next
+    VLO's energy fell by 4.8 J at 1 cm, 9.4 J at 3 cm, 10.5 J at 5 cm and 11.1 J at 7 cm;
+    20 N s pushed, by 16-19 J at 3 cm (540-620 J/m), 24-25 J at 6 cm (400 J/m); at the
+    brake set by the push's own excess (24 J over at the first VLO, 4.8 cm at 500 J/m,
+    6 seeds of ``scripts/walk_push_recovery.py``) by 31 J (650 J/m), the value used. The
+    most that one brake sheds is set by the landing's load, which moves to the other leg
+    within ~0.1 s. With the brake a 20 N s push's energy is gone within one stride; its
+    recovery takes 11-12 strides (13 before) and ``--push 20 --push-time 5`` 9 (13):
+    what is left is the swing of y and beta (module doc of
+    :mod:`controllers.walker.stabiliser`).
     """
 
     energy: float = 820.0
@@ -142,6 +161,9 @@ class WalkGait:
     foothold_steering: bool = True
     brake_drop: float = 0.07
     brake_time: float = 0.12
+    push_gate: float = 6.0
+    push_brake_work: float = 650.0
+    push_brake_max: float = 0.05
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
@@ -164,6 +186,9 @@ class WalkGait:
         check_real("stair_knee_fall", self.stair_knee_fall, lo=0.05, hi=1.0)
         check_real("brake_drop", self.brake_drop, lo=0.0, hi=0.1)
         check_real("brake_time", self.brake_time, lo=0.01, hi=1.0)
+        check_real("push_gate", self.push_gate, lo=0.0, hi=1000.0)
+        check_real("push_brake_work", self.push_brake_work, lo=1.0, hi=1e5)
+        check_real("push_brake_max", self.push_brake_max, lo=0.0, hi=0.1)
         for name in ("hip_kp", "hip_kd", "knee_kp", "knee_kd", "pitch_kp", "pitch_kd",
                      "thrust_bias", "thrust_gain", "thrust_max", "load"):  # fmt: skip
             check_real(name, getattr(self, name), lo=0.0, hi=1e5)

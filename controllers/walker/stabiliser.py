@@ -23,6 +23,18 @@ regenerates it into ``models/walk_return_map.json``), with
 (A, B) for the state weight diag(1 / :data:`STATE_SCALE` ^2) and the input weight
 :data:`INPUT_COST` diag(1 / :data:`INPUT_SCALE` ^2).
 
+A push is outside the map's reach. At the first VLO after a 20 N s push at mid-stance
+(seed 0: y 8 mm low, beta 0.24 rad high, E 24 J high) the next VLO moves with the
+touchdown angle by -4 mm and +0.13 rad per degree (66-70 deg, a 3 cm touchdown brake):
+4 and 23 times the map's -1.0 mm and 0.0057 rad per degree. Gains that act harder on
+the map for the 6 strides after a push (input cost 10 or 30 instead of 100) recovered a
+push spanning the VLO in 5-11 strides but fell on one starting just after it (cost 1-3:
+fell or 12-14 strides), so the walk answers a push with the nominal gain and a
+touchdown brake that sheds the energy (:mod:`controllers.walker.params`, "Pushes").
+Over 66-76 deg and brakes of 0-10 cm, where that first stride ends with y within 5 mm
+(72 deg, 3-10 cm) beta is still 0.15-0.35 rad high: the beta swing, not the energy, is
+what keeps a push's recovery past 4 strides.
+
 Units: m, rad, J.
 """
 

@@ -95,11 +95,14 @@ class VloPlanner:
         """The template energy (J) of a VLO at height ``y`` (m), velocity (vx, vz) (m/s)."""
         return self.template.energy(y, math.hypot(vx, vz))
 
-    def plan(self, time: float, y: float, vx: float, vz: float, stabilise: bool = True) -> float:
+    def plan(self, time: float, y: float, vx: float, vz: float, stabilise: bool = True,
+             shed: float = 0.0) -> float:  # fmt: skip
         """The touchdown angle (rad) for the coming step, planned at a VLO now; with
         ``stabilise`` False the template's deadbeat plans even where the return map's
         stabiliser is on (a step whose foothold is steered onto a tread: the map was
-        identified on open ground, and its feedback fights the steering's turn)."""
+        identified on open ground, and its feedback fights the steering's turn);
+        ``shed`` (J): what the coming landing's brake will take, which the stabiliser
+        plans as gone (the map was identified without a brake)."""
         beta = math.atan2(vz, vx)
         self._update_residual(y, beta)
         energy = self.energy(y, vx, vz)
@@ -109,7 +112,7 @@ class VloPlanner:
         alpha = alpha0
         self.energy_goal = self.gait.energy
         if self.gait.deadbeat and stabilise and self.stabiliser is not None:
-            alpha, self.energy_goal = self.stabiliser.command(y, beta, energy)
+            alpha, self.energy_goal = self.stabiliser.command(y, beta, energy - shed)
         elif self.gait.deadbeat and 0.0 < y < self.template.rest_length:
             angles = self._least_miss(fitted, psi)
             if np.all(np.isfinite(angles)):
