@@ -135,10 +135,21 @@ def test_a_push_brakes_the_next_landing_and_sheds_its_energy_within_a_stride():
     assert braked.summary["status"] == unbraked.summary["status"] == "timeout"
 
 
+def test_the_push_brake_works_without_the_course_map():
+    """``--blind`` on flat ground: every nut offset is 0 but the push's brake, so the
+    pushed walk (``--push 20 --push-time 5``, two landings braked) is the mapped one."""
+    push = TorsoPush(20.0, 5.0)
+    runs = [walk(None, seed=0, max_time=6.5, push=push, blind=b) for b in (False, True)]
+    mapped, blind = (r.controller for r in runs)
+    assert len(mapped.push_brakes) == 2 and blind.push_brakes == mapped.push_brakes
+    assert [r.energy for r in blind.planner.records] == [r.energy for r in mapped.planner.records]
+
+
 def test_20_n_s_pushes_recover_faster_with_the_brake_on_two_seeds():
-    """The script's push (20 N s from the mid-stance VLO nearest 5 s) on seeds 0 and 2:
-    back within the band in at most 12 strides with the brake (measured 11), 13 without
-    (before it: 13 on all six seeds of ``scripts/walk_push_recovery.py``)."""
+    """A 20 N s push from 5.053 s, within 2 ms of the mid-stance VLO (the script's push
+    time: 5.053 s on seed 0, 5.055 s on seed 2): back within the band in at most 12
+    strides with the brake (measured 12 on both), where all six seeds of
+    ``scripts/walk_push_recovery.py`` took 13 without it."""
     for seed in (0, 2):
         push = TorsoPush(20.0, 5.053)
         run = walk(None, seed=seed, max_time=push.time + 12.0, push=push)
