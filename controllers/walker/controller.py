@@ -270,12 +270,15 @@ class WalkController:
 
     def _push_brake(self) -> float:
         """The coming landing's brake (m) after a push (:mod:`~controllers.walker.params`,
-        "Pushes"): the VLO energy's excess over the return map's fixed point, if over
+        "Pushes"): the VLO energy's excess over the return map's fixed point (less the
+        raise of an energy goal asked above the walk's, as in a speed-up), if over
         ``push_gate``, over ``push_brake_work``, at most ``push_brake_max``; else 0."""
         stab, g = self.planner.stabiliser, self.gait
         if not isinstance(stab, Stabiliser):
             return 0.0
-        excess = self._vlo_energy - float(stab.rmap.fixed_point[2])
+        # A walk asked to gain energy (the speed-up before a run) is not a pushed one.
+        raised = max(g.energy - self.planner.gait.energy, 0.0)
+        excess = self._vlo_energy - float(stab.rmap.fixed_point[2]) - raised
         return min(excess / g.push_brake_work, g.push_brake_max) if excess > g.push_gate else 0.0
 
     def _stance(self, i: int, hip_torque: float, time: float) -> None:
