@@ -49,6 +49,8 @@ from controllers.walker.climb import VirtualGround
 from controllers.walker.footholds import FootholdPlanner
 from controllers.walker.kinematics import hip_for_leg_angle, knee_for_length, sole_offset
 from controllers.walker.params import WalkGait
+from controllers.walker.swing_path import FREE, PHASES, swing_command, swing_fold
+from controllers.walker.swing_path import mid_swing_start as mid_swing_start  # re-exported
 from controllers.walker.vlo import VloPlanner
 from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.rollout_types import JointCommand
@@ -65,6 +67,8 @@ SCREW_KP, SCREW_KD = 1.5e7, 5.0e4
 STANCE_KNEE = -0.05
 #: Time step (s) of the finite difference that gives the swing path's rates.
 RATE_STEP = 0.001
+#: The methods that make the swing path (a subclass overriding one evaluates it in Python).
+_PATH_METHODS = ("_swing_targets", "_swing_joints", "_anchored_start")
 #: The hip's torque limit (N m) the swing torque estimate is clipped to.
 HIP_LIMIT = 300.0
 
@@ -75,27 +79,12 @@ def _min_jerk(u: float) -> float:
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
-def mid_swing_start(geometry: BipedGeometry, gait: WalkGait) -> tuple[float, float]:
-    """(hip angle rad, hip rate rad/s) of a leg halfway along its swing path with the
-    torso upright, as :meth:`WalkController.reset` takes a swinging leg at the start: the
-    knee at the swing's fold (:func:`swing_fold`), the sole line vertical, turning at the
-    minimum-jerk path's middle rate toward the touchdown angle ``gait.alpha0`` (the
-    path's sweep, twice what is left of it, times 1.875 / ``swing_time``)."""
-    knee = swing_fold(geometry, gait)
-    hip = hip_for_leg_angle(geometry, math.pi / 2, knee, 0.0)
-    left = math.pi / 2 - gait.alpha0
-    return hip, 1.875 * 2.0 * left / gait.swing_time
-
-
-def swing_fold(geometry: BipedGeometry, gait: WalkGait) -> float:
-    """The knee angle (rad) of mid-swing: the fold that shortens the leg by
-    ``gait.clearance``."""
-    return knee_for_length(geometry, geometry.rest_length - gait.clearance)
-
-
 class WalkController:
     """Walks the biped (see the module doc). ``geometry``: the biped's own build
     (:meth:`BipedGeometry.of`); ``gait``: the settings (:class:`WalkGait`)."""
+
+    #: The swing path in the compiled kernel (False: in Python, its reference; same bits).
+    compiled_swing = True
 
     def __init__(self, geometry: BipedGeometry, gait: WalkGait | None = None):
         self.geometry = geometry
@@ -141,6 +130,12 @@ class WalkController:
         )
         #: Steers each foothold on stairs into the usable part of its tread.
         self.footholds = FootholdPlanner()
+        #: The compiled swing path where this class's is the walking one's.
+        own = [getattr(type(self), n) is getattr(WalkController, n) for n in _PATH_METHODS]
+        self._compiled_swing = self.compiled_swing and all(own)
+        #: (thigh m, shank m, hip and knee rotor inertias kg m^2) for the kernel.
+        self._legs = (geometry.thigh, geometry.shank, geometry.hip_rotor_inertia,
+                      geometry.knee_rotor_inertia)  # fmt: skip
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -190,8 +185,9 @@ class WalkController:
             self._offsets = [None, None]
         cached = self._offsets[i]
         if cached is None:
-            q = obs.joint_pos[i]
-            cached = sole_offset(self.geometry, q[0], q[1], q[2], q[3], obs.pitch)
+            # Python floats (numpy scalars' arithmetic is slow): everything downstream is.
+            hip, upper, knee, lower = obs.joint_pos[i].tolist()
+            cached = sole_offset(self.geometry, hip, upper, knee, lower, obs.pitch)
             self._offsets[i] = cached
         return cached
 
@@ -351,30 +347,54 @@ class WalkController:
         that accelerates the drives' rotors along it: reflected inertia times the path's
         acceleration, by central differences); return the hip torque (N m) its servo
         applies now (estimated from the readings)."""
-        cmd, g, geo = self.command, self.gait, self.geometry
-        base = 3 * i
+        cmd, g, geo, base = self.command, self.gait, self.geometry, 3 * i
         t, h = obs.time, RATE_STEP
         riser = self._riser[i]
         if riser is not None and self._crossed[i] == math.inf:
             if float(obs.body_pos[0]) + self._offset(obs, i)[0] > riser + g.stair_margin:
                 self._crossed[i] = t
-        thigh, knee, phase = self._swing_joints(i, t)
-        thigh_b, knee_b, _ = self._swing_joints(i, t - h)
-        thigh_a, knee_a, _ = self._swing_joints(i, t + h)
-        self.phases[i] = phase
-        hip_target = thigh + obs.pitch
-        hip_rate = (thigh_a - thigh_b) / (2.0 * h) + obs.pitch_rate
-        knee_rate = (knee_a - knee_b) / (2.0 * h)
         rotor = 1.0 if g.rotor_feedforward else 0.0
-        hip_spin = rotor * geo.hip_rotor_inertia * (thigh_a - 2.0 * thigh + thigh_b) / (h * h)
-        knee_spin = rotor * geo.knee_rotor_inertia * (knee_a - 2.0 * knee + knee_b) / (h * h)
+        if self._compiled_swing:
+            path, anchor, pitch = *self._swing_inputs(i), (obs.pitch, obs.pitch_rate)
+            out = swing_command(t, h, path, anchor, self._legs, *pitch, rotor)
+            hip_target, hip_rate, hip_spin, knee, knee_rate, knee_spin, code = out
+            self.phases[i] = PHASES[code]
+        else:  # a subclass's own path (``_swing_targets``): evaluated in Python
+            thigh, knee, phase = self._swing_joints(i, t)
+            thigh_b, knee_b, _ = self._swing_joints(i, t - h)
+            thigh_a, knee_a, _ = self._swing_joints(i, t + h)
+            self.phases[i] = phase
+            hip_target = thigh + obs.pitch
+            hip_rate = (thigh_a - thigh_b) / (2.0 * h) + obs.pitch_rate
+            knee_rate = (knee_a - knee_b) / (2.0 * h)
+            hip_spin = rotor * geo.hip_rotor_inertia * (thigh_a - 2.0 * thigh + thigh_b) / (h * h)
+            knee_spin = rotor * geo.knee_rotor_inertia * (knee_a - 2.0 * knee + knee_b) / (h * h)
+        hip_force = g.hip_kd * hip_rate + hip_spin
         cmd.target[base + HIP] = hip_target
         cmd.kp[base + HIP], cmd.kd[base + HIP] = g.hip_kp, g.hip_kd
-        cmd.force[base + HIP] = g.hip_kd * hip_rate + hip_spin
+        cmd.force[base + HIP] = hip_force
         cmd.target[base + KNEE] = knee
         cmd.kp[base + KNEE], cmd.kd[base + KNEE] = g.knee_kp, g.knee_kd
         cmd.force[base + KNEE] = g.knee_kd * knee_rate + knee_spin
         self._thrust_command(base, 0.0, 0.0)
-        q, v = obs.joint_pos[i], obs.joint_vel[i]
-        torque = cmd.force[base + HIP] + g.hip_kp * (hip_target - q[0]) - g.hip_kd * v[0]
+        q0, v0 = obs.joint_pos.item(i, 0), obs.joint_vel.item(i, 0)
+        torque = hip_force + g.hip_kp * (hip_target - q0) - g.hip_kd * v0
         return min(max(torque, -HIP_LIMIT), HIP_LIMIT)
+
+    def _swing_inputs(self, i: int) -> tuple[tuple, tuple]:
+        """Leg ``i``'s swing (path, anchor) for :func:`~controllers.walker.swing_path.
+        swing_command`: what :meth:`_swing_targets` and :meth:`_anchored_start` read."""
+        g, obs = self.gait, self._obs
+        stair = self._stair_lift[i] and obs is not None
+        fold, rise, fall = self._fold, g.knee_rise, g.knee_fall
+        if stair:
+            fold, rise, fall = self._stair_fold, g.stair_knee_rise, g.stair_knee_fall
+        end = self._lift_time[i] + g.swing_time
+        if self._riser[i] is not None:
+            end = max(end, self._crossed[i] + fall * g.swing_time)
+        final = math.pi / 2 - self.ground.landing(self.alpha)[0]
+        path = (self._lift_time[i], g.swing_time, final, self._lift_angle[i], fold, rise, fall, end)
+        if not stair:
+            return path, FREE
+        foot_x, depth = self._lift_foot[i]
+        return path, (True, float(obs.body_pos[0]), float(obs.body_vel[0]), obs.time, foot_x, depth)

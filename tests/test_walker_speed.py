@@ -1,0 +1,57 @@
+"""The biped walk's compiled pieces against the Python they replace: the same bits.
+
+Each swing command of a walk on the stairs (where swings lift before a riser, anchored to
+their liftoff point, and keep the knee folded past one) is worked out twice, through
+:func:`controllers.walker.swing_path.swing_command` and through the Python path
+(``_swing_targets`` at three times), and must agree to the bit: command arrays, returned
+torque and phase.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.walker.controller import WalkController
+from leg_sim.commands.walk import walk
+
+
+def _command_bytes(cmd) -> bytes:
+    return b"".join(a.tobytes() for a in (cmd.force, cmd.target, cmd.velocity, cmd.kp, cmd.kd))
+
+
+def test_compiled_swing_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
+    swing = WalkController._swing
+    seen = {"swings": 0, "anchored": 0, "riser": 0}
+
+    def both(self: WalkController, obs, i: int) -> float:
+        assert self._compiled_swing  # the walking controller's own path is compiled
+        self._compiled_swing = False
+        ref = swing(self, obs, i)
+        ref_cmd, ref_phase = _command_bytes(self.command), self.phases[i]
+        self._compiled_swing = True
+        out = swing(self, obs, i)
+        assert np.float64(out).tobytes() == np.float64(ref).tobytes()
+        assert _command_bytes(self.command) == ref_cmd
+        assert self.phases[i] == ref_phase
+        seen["swings"] += 1
+        seen["anchored"] += bool(self._stair_lift[i])
+        seen["riser"] += self._riser[i] is not None
+        return out
+
+    monkeypatch.setattr(WalkController, "_swing", both)
+    run = walk("biped_stairs", seed=2, max_time=4.0)
+    assert run.summary["status"] == "timeout"
+    assert seen["swings"] > 300 and seen["anchored"] > 10 and seen["riser"] > 10
+
+
+def test_subclass_path_stays_python() -> None:
+    """A controller whose swing path is its own (the running one's) is not compiled."""
+    from controllers.walker.running import RunController
+    from leg_sim.biped_physics import biped_scene
+    from leg_sim.biped_robot import BipedGeometry
+    from leg_sim.terrain import load_course
+
+    geometry = BipedGeometry.of(biped_scene(load_course("flat")).model.ptr)
+    assert WalkController(geometry)._compiled_swing
+    assert not RunController(geometry)._compiled_swing
