@@ -8,7 +8,9 @@ of the gait's nominal angle in two strides (the two-step deadbeat of
 :mod:`controllers.deadbeat.walking` at the measured energy, solved as the angle pair of
 least miss: see :meth:`VloPlanner._least_miss`), hands back theta_n for the coming
 touchdown and keeps what the template predicts for the next VLO, so the walk can be
-compared with it (:attr:`VloPlanner.records`).
+compared with it (:attr:`VloPlanner.records`). That prediction (one accurate template
+stride, ~0.5 ms of CPU) steers nothing: it is worked out when the records are read, not
+in the control period of the VLO (the same numbers, in the same order).
 
 For the gait the biped's own return map was identified for (the default walk at
 1.1 m/s), :attr:`VloPlanner.stabiliser` replaces that plan: an LQR gain on the map
@@ -69,8 +71,11 @@ class VloPlanner:
         self.gait = gait
         #: psi* = (y*, beta*), the fixed point of the fixed-angle policy alpha0.
         self.target = walking_target(template, gait.energy + gait.energy_offset, gait.alpha0).x
-        self.records: list[VloRecord] = []
-        #: The online residual (y m, beta rad) added to the template's next-VLO prediction.
+        self._records: list[VloRecord] = []
+        #: The VLOs planned whose records are not yet made (:meth:`_settle`).
+        self._pending: list[tuple] = []
+        #: The online residual (y m, beta rad) added to the template's next-VLO prediction
+        #: (as of the last record made).
         self.residual = np.zeros(2)
         self._residual_samples = 0
         self._guess = np.array([gait.alpha0, gait.alpha0])
@@ -82,12 +87,34 @@ class VloPlanner:
         #: The measured energy (J) the rear leg's push-off thrust aims at this stride.
         self.energy_goal = gait.energy
 
-    def _update_residual(self, y: float, beta: float) -> None:
-        """Fold what this VLO missed the last fixed-fit prediction by into the residual."""
-        if not self.records or not math.isfinite(self.records[-1].raw[0]):
+    @property
+    def records(self) -> list[VloRecord]:
+        """Every VLO planned, in order (:class:`VloRecord`)."""
+        if self._pending:
+            self._settle()
+        return self._records
+
+    def _settle(self) -> None:
+        """Make the records of the VLOs planned since the last: each one's residual update
+        and the template's prediction of the next VLO, in order, as :meth:`plan` made them
+        at the VLO (with the residual gain it had then)."""
+        for time, y, beta, energy, alpha, fitted, goal, gain in self._pending:
+            self._update_residual(y, beta, gain)
+            raw = (math.nan, math.nan)
+            if 0.0 < y < self.template.rest_length:
+                nxt = stride_map(self.template, fitted, alpha, np.array([y, beta]))
+                raw = (float(nxt[0]), float(nxt[1]))
+            predicted = (raw[0] + float(self.residual[0]), raw[1] + float(self.residual[1]))
+            self._records.append(VloRecord(time, y, beta, energy, alpha, predicted, raw, goal))
+        self._pending.clear()
+
+    def _update_residual(self, y: float, beta: float, gain: float) -> None:
+        """Fold what this VLO missed the last fixed-fit prediction by into the residual
+        (``gain``: the weight of a miss after the first)."""
+        if not self._records or not math.isfinite(self._records[-1].raw[0]):
             return
-        miss = np.array([y, beta]) - np.array(self.records[-1].raw)
-        weight = 1.0 if self._residual_samples == 0 else self.gait.residual_gain
+        miss = np.array([y, beta]) - np.array(self._records[-1].raw)
+        weight = 1.0 if self._residual_samples == 0 else gain
         self.residual += weight * (miss - self.residual)
         self._residual_samples += 1
 
@@ -101,7 +128,6 @@ class VloPlanner:
         stabiliser is on (a step whose foothold is steered onto a tread: the map was
         identified on open ground, and its feedback fights the steering's turn)."""
         beta = math.atan2(vz, vx)
-        self._update_residual(y, beta)
         energy = self.energy(y, vx, vz)
         fitted = energy + self.gait.energy_offset
         psi = np.array([y, beta])
@@ -115,14 +141,8 @@ class VloPlanner:
             if np.all(np.isfinite(angles)):
                 self._guess = np.clip(angles, alpha0 - ANGLE_SPAN, alpha0 + ANGLE_SPAN)
                 alpha = alpha0 + self.gait.deadbeat_gain * (float(self._guess[0]) - alpha0)
-        raw = (math.nan, math.nan)
-        if 0.0 < y < self.template.rest_length:
-            nxt = stride_map(self.template, fitted, alpha, psi)
-            raw = (float(nxt[0]), float(nxt[1]))
-        predicted = (raw[0] + float(self.residual[0]), raw[1] + float(self.residual[1]))
-        self.records.append(
-            VloRecord(time, y, beta, energy, alpha, predicted, raw, self.energy_goal)
-        )
+        self._pending.append((time, y, beta, energy, alpha, fitted, self.energy_goal,
+                              self.gait.residual_gain))  # fmt: skip
         return alpha
 
     def _least_miss(self, energy: float, psi: np.ndarray) -> np.ndarray:
