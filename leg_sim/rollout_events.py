@@ -207,9 +207,8 @@ def riser_hit(
     if n == 0:
         return ""
     con = d.contact
-    geoms = con.geom.tolist()
-    nxs = con.frame[:, 0].tolist()
-    for i, ((g0, g1), nx) in enumerate(zip(geoms, nxs, strict=True)):
+    frame = con.frame  # each contact's normal x read as a Python float where it is needed
+    for i, (g0, g1) in enumerate(con.geom.tolist()):
         if robot_geom[g0] == robot_geom[g1]:
             continue  # a self-contact or two world geoms
         if nonfoot_collides and not (foot_geom[g0] or foot_geom[g1]):
@@ -217,6 +216,7 @@ def riser_hit(
             label = labels[g] if labels is not None else f"geom {g}"
             x = float(con.pos[i, 0])
             return f"{label} touched the terrain at x = {x:.2f} m"
+        nx = frame.item(i, 0)
         if abs(nx) > riser_normal:
             return f"the foot hit a riser or nosing (contact normal |n_x| = {abs(nx):.2f})"
     return ""
@@ -238,7 +238,20 @@ def make_hit_check(spec: RobotSpec, riser_normal: float) -> Callable[[int], str]
     if nonfoot or len(spec.feet) > 1:
         robot, foot = list(spec.robot_geom), list(spec.foot_geom)
         labels = geom_labels(spec.model)
-        return lambda n_con: riser_hit(d, robot, foot, riser_normal, nonfoot, labels)
+
+        def robot_hit(n_con: int) -> str:
+            # riser_hit's test inlined (it runs every control call); riser_hit describes
+            # the first contact that hits, the one this finds.
+            con = d.contact
+            frame = con.frame
+            for i, (g0, g1) in enumerate(con.geom.tolist()):
+                if robot[g0] == robot[g1]:
+                    continue
+                if (nonfoot and not (foot[g0] or foot[g1])) or abs(frame.item(i, 0)) > riser_normal:
+                    return riser_hit(d, robot, foot, riser_normal, nonfoot, labels)
+            return ""
+
+        return robot_hit
 
     def sole_hit(n_con: int) -> str:
         fr = d.contact.frame

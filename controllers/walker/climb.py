@@ -142,7 +142,9 @@ class VirtualGround:
             return False
         here = self._height(foot_x)
         ahead = np.linspace(foot_x, foot_x + reach, 26)
-        return max(self._height(float(x)) for x in ahead) > here + rise
+        # One vectorised look-up of the map (a Course's scalar and vectorised heights are
+        # the same arithmetic), not 26 scalar ones (~10 us each).
+        return float(np.max(np.asarray(self.terrain(ahead), dtype=float))) > here + rise
 
     def last_riser(self, x0: float, x1: float, rise: float) -> float | None:
         """The x (m) of the last riser (the map's ground stepping up by more than
