@@ -13,9 +13,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from leg_sim.drive_model import FF, KD, KP, POS, VEL, is_dcmotor, plain_force_controls
+from leg_sim.drive_model import KD, KP, is_dcmotor, plain_force_controls
 from leg_sim.log import LogWriter
 from leg_sim.robot_spec import RobotSpec
+from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo
 from leg_sim.rollout_types import JointCommand, RolloutConfig
 from leg_sim.sensing import NOISE_BLOCK, make_imu_sense
 from leg_sim.validation import InputError
@@ -99,10 +100,13 @@ def _servo_writers(m, d, act_list, gear, motor, adr):
     gainprm, biasprm, ctrl = m.actuator_gainprm, m.actuator_biasprm, d.ctrl
     # What each drive was last set to: a command usually changes one drive (the screw's
     # profile moves every control call, the hip and knee hold), so the rest are skipped.
-    applied: list[tuple | None] = [None] * len(act_list)
+    applied = np.zeros((len(act_list), APPLIED_COLUMNS))
+    drives = np.array([(a, j, int(mo)) for a, j, mo in zip(act_list, adr, motor, strict=True)],
+                      dtype=np.intp).reshape(-1, 3)  # fmt: skip
+    gears = np.array(gear, dtype=float)
 
     def forget() -> None:
-        applied[:] = [None] * len(act_list)
+        applied[:, APPLIED_COLUMNS - 1] = 0.0
 
     def motor_mode() -> None:
         forget()
@@ -116,29 +120,8 @@ def _servo_writers(m, d, act_list, gear, motor, adr):
         ctrl[:] = 0.0
 
     def apply_command(c: JointCommand) -> None:
-        f, tg, kp, kd = c.force.tolist(), c.target.tolist(), c.kp.tolist(), c.kd.tolist()
-        vel = c.velocity.tolist()
-        for i, a in enumerate(act_list):
-            row = (f[i], tg[i], vel[i], kp[i], kd[i])
-            if row == applied[i]:
-                continue
-            applied[i] = row
-            g = gear[i]
-            g2 = g * g
-            j = adr[i]
-            if motor[i]:
-                gainprm[a, KP] = kp[i] / g2
-                gainprm[a, KD] = kd[i] / g2
-                ctrl[j + POS] = g * tg[i]
-                ctrl[j + VEL] = g * vel[i]
-                ctrl[j + FF] = f[i] / g
-            else:
-                gainprm[a, 0] = kp[i] / g2
-                b = biasprm[a]
-                b[0] = f[i] + kd[i] * vel[i] / g
-                b[1] = -kp[i] / g2
-                b[2] = -kd[i] / g2
-                ctrl[j] = g * tg[i]
+        apply_servo(c.force, c.target, c.velocity, c.kp, c.kd, applied, drives, gears,
+                    gainprm, biasprm, ctrl)  # fmt: skip
 
     return motor_mode, apply_command, forget
 

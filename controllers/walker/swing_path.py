@@ -7,7 +7,7 @@ either side, for its rates and accelerations), ~30 us of Python arithmetic; this
 ~2 us. The arithmetic is :meth:`WalkController._swing_targets`'s and
 :func:`controllers.walker.kinematics.hip_for_leg_angle`'s, written out in the same order
 (Python's ``min``/``max`` as :func:`_py_min`/:func:`_py_max`, which keep their argument
-order on ties and signed zeros): the same bits, which ``tests/test_walker_speed.py``
+order on ties and signed zeros): the same bits, which ``tests/test_biped_kernels.py``
 checks against the Python path.
 
 Units: s, rad, rad/s, m; inertias kg m^2.

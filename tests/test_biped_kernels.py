@@ -1,5 +1,8 @@
 """The biped walk's compiled pieces against the Python they replace: the same bits.
 
+The actuate stage's servo writes (:func:`leg_sim.rollout_kernels.apply_servo`) against
+their Python reference (commands that repeat, change, carry NaN and signed zeros).
+
 Each swing command of a walk on the stairs (where swings lift before a riser, anchored to
 their liftoff point, and keep the knee folded past one) is worked out twice, through
 :func:`controllers.walker.swing_path.swing_command` and through the Python path
@@ -55,3 +58,39 @@ def test_subclass_path_stays_python() -> None:
     geometry = BipedGeometry.of(biped_scene(load_course("flat")).model.ptr)
     assert WalkController(geometry)._compiled_swing
     assert not RunController(geometry)._compiled_swing
+
+
+def test_apply_servo_matches_python() -> None:
+    """The actuate kernel against its Python reference, on the biped's drives: commands
+    that repeat (skipped), change one drive, carry NaN and signed zeros; and after
+    ``forget`` (everything written again)."""
+    from leg_sim.biped_physics import biped_scene
+    from leg_sim.drive_model import is_dcmotor
+    from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo
+    from leg_sim.terrain import load_course
+
+    spec = biped_scene(load_course("flat")).rollout_spec()
+    m, d = spec.model, spec.data
+    ids = list(spec.drives.ids)
+    drives = np.array(
+        [(a, int(m.actuator_ctrladr[a]), int(is_dcmotor(m, a))) for a in ids], dtype=np.intp
+    )
+    gears = np.array(spec.drives.gears, dtype=float)
+    states = {}
+    for name, fn in (("compiled", apply_servo), ("python", apply_servo.py_func)):
+        gain, bias, ctrl = m.actuator_gainprm.copy(), m.actuator_biasprm.copy(), d.ctrl.copy()
+        applied = np.zeros((len(ids), APPLIED_COLUMNS))
+        trace = []
+        cmd = np.random.default_rng(5).normal(size=(5, len(ids))) * 100.0
+        local = np.random.default_rng(7)
+        for k in range(60):
+            if k % 3 == 1:  # one drive changes
+                cmd[local.integers(5), local.integers(len(ids))] = local.normal()
+            elif k % 3 == 2:
+                cmd[0, 0], cmd[1, 1], cmd[3, 2] = np.nan, -0.0, 0.0
+            if k == 40:
+                applied[:, -1] = 0.0
+            fn(*cmd, applied, drives, gears, gain, bias, ctrl)
+            trace.append(gain.tobytes() + bias.tobytes() + ctrl.tobytes() + applied.tobytes())
+        states[name] = trace
+    assert states["compiled"] == states["python"]
