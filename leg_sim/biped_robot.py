@@ -106,11 +106,11 @@ class BipedObservation:
 
     @property
     def pitch(self) -> float:
-        return float(self.pitch_state[0])
+        return self.pitch_state.item(0)  # a Python float, as float(...) of the entry
 
     @property
     def pitch_rate(self) -> float:
-        return float(self.pitch_state[1])
+        return self.pitch_state.item(1)
 
     def force(self, side: int) -> float:
         """Foot force (N) of leg ``side`` (0 left, 1 right)."""

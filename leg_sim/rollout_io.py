@@ -19,6 +19,7 @@ from leg_sim.robot_spec import RobotSpec
 from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo
 from leg_sim.rollout_types import JointCommand, RolloutConfig
 from leg_sim.sensing import NOISE_BLOCK, make_imu_sense
+from leg_sim.sensing_kernel import gather_noisy
 from leg_sim.validation import InputError
 
 
@@ -58,18 +59,17 @@ def make_sense(
 
         return sense_exact
     rng = np.random.default_rng(cfg.seed)
-    add = np.add
+    sensordata = d.sensordata
     rows: list[np.ndarray] = []  # the rows of a block of noise, as views
     row = NOISE_BLOCK
 
     def sense_noisy(t: float) -> Any:
         nonlocal rows, row
         obs.time = t
-        take(adr, out=gather)
         if row >= NOISE_BLOCK:
             rows = list(rng.standard_normal((NOISE_BLOCK, noise_sd.size)) * noise_sd)
             row = 0
-        add(gather, rows[row], out=gather)
+        gather_noisy(sensordata, adr, gather, rows[row])  # take, then add the noise row
         row += 1
         if single is not None:
             f = gather[single[1]]

@@ -1,10 +1,13 @@
-"""One control call of the IMU sensing stage (:func:`leg_sim.sensing.make_imu_sense`)
-as a compiled kernel: gather the sensors, turn the IMU site's velocity into the
-accelerometer's period-mean specific force, add the noise row, quantise. The same
-floating-point operations in the same order as the NumPy stage it replaced (the logs are
-bit-identical), in ~1 us instead of ~8. A pitching torso's IMU (the biped's) reads in the torso's
-frame: the stage rotates the world-frame period mean by the simulator's pitch, which
-stays in the gather and is not shown to the controller.
+"""The sensing stages' gathers as compiled kernels: :func:`gather_noisy`, the
+``truth_noise`` stage's (:func:`leg_sim.rollout_io.make_sense`: the sensors plus a noise
+row, as ``take`` then ``add`` did, in one call), and :func:`sense_step`, one control call
+of the IMU sensing stage (:func:`leg_sim.sensing.make_imu_sense`): gather the sensors,
+turn the IMU site's velocity into the accelerometer's period-mean specific force, add the
+noise row, quantise. The same floating-point operations in the same order as the NumPy
+stages they replaced (the logs are bit-identical); the IMU stage's in ~1 us instead of ~8.
+A pitching torso's IMU (the biped's) reads in the torso's frame: the stage rotates the
+world-frame period mean by the simulator's pitch, which stays in the gather and is not
+shown to the controller.
 
 Units: those of the sensors (rad, m, m/s, m/s^2, rad/s, N).
 """
@@ -47,3 +50,10 @@ def sense_step(
     for k in range(runs.shape[0]):
         for i in range(runs[k, 0], runs[k, 1]):
             gather[i] = round(gather[i] / lsb[i]) * lsb[i]
+
+
+@njit(cache=True)
+def gather_noisy(sensordata, adr, gather, noise):  # pragma: no cover - compiled
+    """``gather[i] = sensordata[adr[i]] + noise[i]`` for every entry."""
+    for i in range(adr.size):
+        gather[i] = sensordata[adr[i]] + noise[i]

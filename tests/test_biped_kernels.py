@@ -94,3 +94,20 @@ def test_apply_servo_matches_python() -> None:
             trace.append(gain.tobytes() + bias.tobytes() + ctrl.tobytes() + applied.tobytes())
         states[name] = trace
     assert states["compiled"] == states["python"]
+
+
+def test_gather_noisy_matches_take_and_add() -> None:
+    """The truth_noise sensing gather: ``take`` then ``add`` of the noise row, bit for bit."""
+    from leg_sim.sensing_kernel import gather_noisy
+
+    rng = np.random.default_rng(3)
+    sensordata = rng.normal(size=40) * 10.0
+    sensordata[[3, 7]] = -0.0, np.nan
+    adr = rng.permutation(40)[:24].astype(np.intp)
+    adr[:2] = 3, 7
+    noise = rng.normal(size=24)
+    noise[0] = 0.0
+    got = np.empty(24)
+    gather_noisy(sensordata, adr, got, noise)
+    want = np.add(sensordata.take(adr), noise)
+    assert got.tobytes() == want.tobytes()
