@@ -216,11 +216,11 @@ def make_logger(
     sd, touch_adr, vx_dof = d.sensordata, spec.feet[0].touch_adr, spec.root_x_dof
 
     def log_row(phase: str) -> None:
-        row[0] = d.time
-        row[1 : 1 + nq] = qpos
-        row[1 + nq : 1 + nq + nv] = qvel
-        np.multiply(act_force[act_ids], scale, out=row[nf:])
-        if writer is not None:
+        if writer is not None:  # the row is the file's (frames keep their own copies)
+            row[0] = d.time
+            row[1 : 1 + nq] = qpos
+            row[1 + nq : 1 + nq + nv] = qvel
+            np.multiply(act_force[act_ids], scale, out=row[nf:])
             writer.write(row, phase, ";".join(pending))
         if record_qpos:
             frames_t.append(float(d.time))
