@@ -29,6 +29,9 @@ MAP_END = 205.0
 #: stairs courses, whose features are far wider than a cell); a query this close (in
 #: cells) to a sample, or in an unequal cell, needs another answer.
 CELL_EDGE = 1e-6
+#: Height (m) above a foothold's ground from which the ground beside an edge counts as a
+#: riser up (map round-off is far smaller; the lowest stair rise far larger).
+RISER_TOLERANCE = 1e-3
 
 
 @njit(cache=True)
@@ -167,4 +170,12 @@ def foothold_ok(
         leg_z = ground + (fx - edges[j]) * math.tan(alpha)
         if leg_z < max(sides[j, 0], sides[j, 1]) + clearance:
             return False
+    if reach < 0.0:
+        # A foot behind the hip (alpha past the vertical) stays on the tread under the
+        # apex or a higher one: below a riser between it and the apex, the stance rotates
+        # the compressed leg forward and its shank onto that riser's nosing (the straight
+        # leg at touchdown clears the nosing by far).
+        for j in range(i_fx, bisect_left(edges, apex_x)):
+            if max(sides[j, 0], sides[j, 1]) > ground + RISER_TOLERANCE:
+                return False
     return True
