@@ -83,6 +83,27 @@ def test_human_stairs_up_and_down_reach_the_end_without_hitting_a_riser(seed):
     assert max(abs(h.ballistic_apex - h.measured_apex) for h in hops) < 0.003
 
 
+def test_human_stairs_seed_6_stalled_past_the_top_nosing_keeps_its_foot_on_the_landing():
+    """Truth plus noise, seed 6: a thrust-limited double step onto the top landing stalls
+    the leg 1.3 cm past the last nosing (0.03 m/s). The fallback foothold behind the hip
+    went onto the tread below, and the shank swept onto the nosing in stance; a foot
+    behind the hip now lands on the tread under the apex or a higher one, and the leg
+    completes the course (its template anchor over the stall's hops is not the 1 cm of
+    the seeds above: the planner sees the backward bounce off the landing as speed 0)."""
+    run = hop("stairs_human", speed=1.0, seed=6)
+    s = run.summary
+    assert s["status"] == "completed", s["message"]
+    kinds = {e.kind for e in run.result.events}
+    assert "hit_riser" not in kinds and "fell" not in kinds
+    tm = run.controller.planner.terrain_map
+    behind = [h for h in run.controller.hops if h.alpha > math.pi / 2]
+    assert behind  # the stall's recovery hops with the foot behind the hip
+    for h in behind:
+        between = (tm.edges > h.foothold_x) & (tm.edges < h.apex_x)
+        top = tm.sides[between].max(initial=-np.inf)
+        assert top <= tm.height(h.foothold_x) + 1e-3, h
+
+
 @pytest.mark.parametrize("speed", [1.0, 2.0, 3.0])
 def test_flat_ground_holds_the_apex_within_2cm_for_30_hops(speed):
     course = Course([Flat(length=1.0 + 30 * 0.55 * max(speed, 1.0))], name="flat")

@@ -1,14 +1,17 @@
 """The stairs planner's fallbacks (controllers.stairs.planner): a slow hop next to a riser
-keeps its foot off the stair edges, and every plan's prediction is the template's own
-step for the angle and energy the plan commands."""
+keeps its foot off the stair edges, a foot behind the hip never lands below a riser
+between it and the apex, and every plan's prediction is the template's own step for the
+angle and energy the plan commands."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from controllers.hopper.template_fit import template_step
+from controllers.stairs import map_queries as mq
 from leg_sim.commands.hop import hop
 
 RISE = 0.17  # m, the built-in stairs_human course
@@ -39,6 +42,62 @@ def test_a_slow_hop_by_a_riser_lands_off_the_stair_edges_moving_forward(
     rec = c.planner.plan(x, y, v, 0.0, level * RISE, c.fit)
     assert c.planner.terrain_map.edge_distance(rec.predicted_foothold_x) >= c.gains.nosing_margin
     assert rec.predicted_speed >= 0.0, rec.message
+
+
+def test_a_leg_stalled_just_past_the_top_nosing_keeps_its_foot_on_its_own_tread(
+    human_stairs_controller,
+):
+    """Human-stairs seed 6 with truth plus noise: a thrust-limited double step onto the top
+    landing left the apex 1.3 cm past the last nosing (x = 4.96 m) at 0.034 m/s. The moved
+    foothold then went 95 deg, behind the hip onto the tread below that nosing, and in
+    stance the shank swept onto it; it now stays on the landing, off its edge."""
+    c = human_stairs_controller
+    tm, top = c.planner.terrain_map, 8 * RISE
+    rec = c.planner.plan(4.9725, 1.368, 0.034, 0.0, top, c.fit)
+    assert rec.landing_ground == pytest.approx(top)
+    assert tm.height(rec.predicted_foothold_x) == pytest.approx(top)
+    assert tm.edge_distance(rec.predicted_foothold_x) >= c.gains.nosing_margin
+
+
+def test_a_foot_behind_the_hip_is_refused_below_a_riser_between_it_and_the_apex(
+    human_stairs_controller,
+):
+    c = human_stairs_controller
+    tm, g, leg = c.planner.terrain_map, c.gains, c.leg
+
+    def ok(fx, alpha, apex_x, speed=0.05):
+        args = (fx, alpha, tm.height(fx), apex_x, 2.73, speed, tm.edges, tm.sides,
+                g.nosing_margin, g.leg_clearance, leg.l0, leg.gravity)  # fmt: skip
+        assert mq.foothold_ok(*args) == mq.foothold_ok.py_func(*args)
+        return mq.foothold_ok(*args)
+
+    # The top riser's nosing is at 4.96 m; the tread below it spans 4.68-4.96 m.
+    behind = math.radians(95.0)
+    assert not ok(4.896, behind, apex_x=4.9725)  # the apex over the landing above
+    assert ok(4.896, behind, apex_x=4.936)  # the apex over the foot's own tread
+    # Past the top of the flight of stairs going down, the landing is the higher side:
+    # a foot behind the hip on it, the apex over the first tread down, is no riser hazard.
+    assert ok(6.36, behind, apex_x=6.50)
+    # Ahead of the hip (a forward leg, the apex behind the foot) the same foothold is fine.
+    assert ok(4.896, math.radians(85.0), apex_x=4.80, speed=0.3)
+
+
+def test_the_compiled_foothold_check_equals_its_source_past_the_vertical(
+    human_stairs_controller,
+):
+    c = human_stairs_controller
+    tm, g, leg = c.planner.terrain_map, c.gains, c.leg
+    rng = np.random.default_rng(11)
+    verdicts = set()
+    for _ in range(2000):
+        fx = float(rng.choice(tm.edges)) + rng.uniform(-0.3, 0.3)
+        args = (fx, rng.uniform(1.4, 1.8), tm.height(fx), fx + rng.uniform(-0.2, 0.2),
+                tm.height(fx) + rng.uniform(1.0, 1.6), rng.uniform(0.0, 0.5), tm.edges,
+                tm.sides, g.nosing_margin, g.leg_clearance, leg.l0, leg.gravity)  # fmt: skip
+        want = mq.foothold_ok.py_func(*args)
+        assert mq.foothold_ok(*args) == want
+        verdicts.add(want)
+    assert verdicts == {True, False}
 
 
 @pytest.mark.parametrize("course", ["stairs_human", "default"])
