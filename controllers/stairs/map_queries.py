@@ -147,9 +147,10 @@ def foothold_ok(
     """Is the foothold ``fx`` (m) on ``ground`` (m) with the leg at ``alpha`` (rad) safe
     from the apex (``apex_x``, ``apex_z`` m, ``speed`` m/s)? Away from every stair edge
     by the nosing margin, the foot's phase-III path above every edge it crosses and the
-    straight leg above the nosings it spans, by the leg clearance: ``margin``,
-    ``clearance`` (m) the gains', ``l0`` (m) the straight leg's length, ``gravity``
-    (m/s^2)."""
+    straight leg above the nosings it spans, by the leg clearance, and a foot behind the
+    hip (``alpha`` past the vertical) on the tread under the apex or a higher one:
+    ``margin``, ``clearance`` (m) the gains', ``l0`` (m) the straight leg's length,
+    ``gravity`` (m/s^2)."""
     if edges.size == 0:
         return True
     if edge_distance(fx, edges) < margin:
