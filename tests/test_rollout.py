@@ -87,17 +87,23 @@ def test_human_stairs_seed_6_stalled_past_the_top_nosing_keeps_its_foot_on_the_l
     """Truth plus noise, seed 6: a thrust-limited double step onto the top landing stalls
     the leg 1.3 cm past the last nosing (0.03 m/s). The fallback foothold behind the hip
     went onto the tread below, and the shank swept onto the nosing in stance; a foot
-    behind the hip now lands on the tread under the apex or a higher one, and the leg
-    completes the course (its template anchor over the stall's hops is not the 1 cm of
-    the seeds above: the planner sees the backward bounce off the landing as speed 0)."""
+    behind the hip of a leg moving forward now lands on the tread under the apex or a
+    higher one, and the leg completes the course (its template anchor over the stall's
+    hops is not the 1 cm of the seeds above: the planner sees the backward bounce off the
+    landing as speed 0)."""
     run = hop("stairs_human", speed=1.0, seed=6)
     s = run.summary
     assert s["status"] == "completed", s["message"]
     kinds = {e.kind for e in run.result.events}
     assert "hit_riser" not in kinds and "fell" not in kinds
     tm = run.controller.planner.terrain_map
-    behind = [h for h in run.controller.hops if h.alpha > math.pi / 2]
-    assert behind  # the stall's recovery hops with the foot behind the hip
+    top, nosing = 8 * 0.17, 4.96  # the landing's height and its nosing (m)
+    stalls = [h for h in run.controller.hops if nosing < h.apex_x < nosing + 0.06]
+    stalls = [h for h in stalls if 0.0 < h.speed < 0.1]
+    assert stalls  # the stall this test is about
+    for h in stalls:
+        assert tm.height(h.foothold_x) == pytest.approx(top), h
+    behind = [h for h in run.controller.hops if h.alpha > math.pi / 2 and h.speed > 0.0]
     for h in behind:
         between = (tm.edges > h.foothold_x) & (tm.edges < h.apex_x)
         top = tm.sides[between].max(initial=-np.inf)

@@ -75,6 +75,9 @@ def test_a_foot_behind_the_hip_is_refused_below_a_riser_between_it_and_the_apex(
     behind = math.radians(95.0)
     assert not ok(4.896, behind, apex_x=4.9725)  # the apex over the landing above
     assert ok(4.896, behind, apex_x=4.936)  # the apex over the foot's own tread
+    # Drifting back, a foot ahead of the hip would speed the drift up: braking behind the
+    # hip stays allowed whatever the tread.
+    assert ok(4.896, behind, apex_x=4.9725, speed=-0.05)
     # Past the top of the flight of stairs going down, the landing is the higher side:
     # a foot behind the hip on it, the apex over the first tread down, is no riser hazard.
     assert ok(6.36, behind, apex_x=6.50)
@@ -92,7 +95,7 @@ def test_the_compiled_foothold_check_equals_its_source_past_the_vertical(
     for _ in range(2000):
         fx = float(rng.choice(tm.edges)) + rng.uniform(-0.3, 0.3)
         args = (fx, rng.uniform(1.4, 1.8), tm.height(fx), fx + rng.uniform(-0.2, 0.2),
-                tm.height(fx) + rng.uniform(1.0, 1.6), rng.uniform(0.0, 0.5), tm.edges,
+                tm.height(fx) + rng.uniform(1.0, 1.6), rng.uniform(-0.3, 0.5), tm.edges,
                 tm.sides, g.nosing_margin, g.leg_clearance, leg.l0, leg.gravity)  # fmt: skip
         want = mq.foothold_ok.py_func(*args)
         assert mq.foothold_ok(*args) == want

@@ -148,7 +148,8 @@ def foothold_ok(
     from the apex (``apex_x``, ``apex_z`` m, ``speed`` m/s)? Away from every stair edge
     by the nosing margin, the foot's phase-III path above every edge it crosses and the
     straight leg above the nosings it spans, by the leg clearance, and a foot behind the
-    hip (``alpha`` past the vertical) on the tread under the apex or a higher one:
+    hip (``alpha`` past the vertical) on the tread under the apex or a higher one unless
+    drifting back (``speed`` is signed; the foot's path is checked moving forward only):
     ``margin``, ``clearance`` (m) the gains', ``l0`` (m) the straight leg's length,
     ``gravity`` (m/s^2)."""
     if edges.size == 0:
@@ -171,11 +172,13 @@ def foothold_ok(
         leg_z = ground + (fx - edges[j]) * math.tan(alpha)
         if leg_z < max(sides[j, 0], sides[j, 1]) + clearance:
             return False
-    if reach < 0.0:
-        # A foot behind the hip (alpha past the vertical) stays on the tread under the
-        # apex or a higher one: below a riser between it and the apex, the stance rotates
-        # the compressed leg forward and its shank onto that riser's nosing (the straight
-        # leg at touchdown clears the nosing by far).
+    if reach < 0.0 and speed >= 0.0:
+        # A foot behind the hip (alpha past the vertical) of a leg not drifting back stays
+        # on the tread under the apex or a higher one: below a riser between it and the
+        # apex, the stance rotates the compressed leg forward and its shank onto that
+        # riser's nosing (the straight leg at touchdown clears the nosing by far).
+        # Drifting back (``speed`` < 0), a foot ahead of the hip would only speed the
+        # drift up: braking behind the hip is the way out, whatever the tread.
         for j in range(i_fx, bisect_left(edges, apex_x)):
             if max(sides[j, 0], sides[j, 1]) > ground + RISER_TOLERANCE:
                 return False

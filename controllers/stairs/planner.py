@@ -57,6 +57,7 @@ class FootholdPlanner:
         self.foothold_sd = 0.0  #: the estimated sd (m) of where a planned foot lands
         self._fit_h = 0.0  #: the height offset (m) the plan being made aims with
         self._fit_v = 0.0  #: and its speed offset (m/s)
+        self._liftoff_vx = 0.0  #: the signed CoM speed at the last liftoff (m/s)
 
     @property
     def gains(self):
@@ -159,7 +160,11 @@ class FootholdPlanner:
         rec.message += "; thrust-limited"
 
     def _foothold_ok(self, fx, alpha, ground, apex) -> bool:
-        return self.stairs is None or self.stairs.foothold_ok(fx, alpha, ground, apex)
+        if self.stairs is None:
+            return True
+        if self._liftoff_vx < 0.0:  # drifting back: the check takes the signed speed
+            apex = (apex[0], apex[1], self._liftoff_vx)
+        return self.stairs.foothold_ok(fx, alpha, ground, apex)
 
     def _deadbeat_plan(self, x, y, v, time, base, stride) -> HopRecord:
         """The running deadbeat's plan (module doc)."""
