@@ -29,6 +29,9 @@ MAP_END = 205.0
 #: stairs courses, whose features are far wider than a cell); a query this close (in
 #: cells) to a sample, or in an unequal cell, needs another answer.
 CELL_EDGE = 1e-6
+#: Height (m) above a foothold's ground from which the ground beside an edge counts as a
+#: riser up (map round-off is far smaller; the lowest stair rise far larger).
+RISER_TOLERANCE = 1e-3
 
 
 @njit(cache=True)
@@ -144,9 +147,11 @@ def foothold_ok(
     """Is the foothold ``fx`` (m) on ``ground`` (m) with the leg at ``alpha`` (rad) safe
     from the apex (``apex_x``, ``apex_z`` m, ``speed`` m/s)? Away from every stair edge
     by the nosing margin, the foot's phase-III path above every edge it crosses and the
-    straight leg above the nosings it spans, by the leg clearance: ``margin``,
-    ``clearance`` (m) the gains', ``l0`` (m) the straight leg's length, ``gravity``
-    (m/s^2)."""
+    straight leg above the nosings it spans, by the leg clearance, and a foot behind the
+    hip (``alpha`` past the vertical) on the tread under the apex or a higher one unless
+    drifting back (``speed`` is signed; the foot's path is checked moving forward only):
+    ``margin``, ``clearance`` (m) the gains', ``l0`` (m) the straight leg's length,
+    ``gravity`` (m/s^2)."""
     if edges.size == 0:
         return True
     if edge_distance(fx, edges) < margin:
@@ -167,4 +172,14 @@ def foothold_ok(
         leg_z = ground + (fx - edges[j]) * math.tan(alpha)
         if leg_z < max(sides[j, 0], sides[j, 1]) + clearance:
             return False
+    if reach < 0.0 and speed >= 0.0:
+        # A foot behind the hip (alpha past the vertical) of a leg not drifting back stays
+        # on the tread under the apex or a higher one: below a riser between it and the
+        # apex, the stance rotates the compressed leg forward and its shank onto that
+        # riser's nosing (the straight leg at touchdown clears the nosing by far).
+        # Drifting back (``speed`` < 0), a foot ahead of the hip would only speed the
+        # drift up: braking behind the hip is the way out, whatever the tread.
+        for j in range(i_fx, bisect_left(edges, apex_x)):
+            if max(sides[j, 0], sides[j, 1]) > ground + RISER_TOLERANCE:
+                return False
     return True
