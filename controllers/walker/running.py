@@ -39,9 +39,10 @@ import math
 from dataclasses import dataclass, replace
 
 from controllers.deadbeat.running import running_deadbeat
-from controllers.walker.controller import RATE_STEP, WalkController, _min_jerk
+from controllers.walker.controller import WalkController
 from controllers.walker.kinematics import sole_offset
 from controllers.walker.run_params import RunGait
+from controllers.walker.swing import RATE_STEP, _min_jerk
 from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.templates.slip import SlipParams
 
