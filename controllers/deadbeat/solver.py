@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from leg_sim.templates.brent import brent_next
 from leg_sim.templates.slip import OK, R_APEX_HEIGHT, R_ENERGY_INPUT, R_STATUS, apex_map_kernel
 
 #: Outcomes of :func:`solve`: a root that meets the target; no usable angle at all; the
@@ -68,43 +69,11 @@ def brent_root(xa, xb, fpre, fcur, yt, y0, v0, h, mode, dE, tp, xtol, rtol, maxi
     if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):  # C signbit(fpre) == signbit(fcur)
         return ROOT_SIGN, xcur
     for _ in range(maxiter):
-        if fpre != 0.0 and fcur != 0.0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
-            xblk = xpre
-            fblk = fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fblk, spre, scur = brent_next(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return ROOT, xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         out = map_at(xcur, y0, v0, h, mode, dE, tp)
         fcur = out[R_APEX_HEIGHT] - yt if int(out[R_STATUS]) == OK else math.nan
         if math.isnan(fcur):
