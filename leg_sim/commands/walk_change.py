@@ -107,18 +107,11 @@ def gait_changes(start: str, switches) -> list[dict]:
 def phase_fractions(result, start: float, end: float) -> tuple[float, float]:
     """(flight: the fraction of the time with no foot loaded, double support: the
     fraction of the loaded time with both) between ``start`` and ``end`` (s) of a
-    rollout's ``result``, from its feet's touchdown and liftoff events, on a 1 ms grid."""
-    import numpy as np
+    rollout's ``result``, from its feet's touchdown and liftoff events, on a 1 ms grid
+    (:func:`leg_sim.walk_metrics.support_fractions` over that window; a foot counts as
+    loaded from its first touchdown event)."""
+    from leg_sim.biped_model import SIDES
+    from leg_sim.walk_metrics import support_fractions
 
-    from leg_sim.walk_metrics import contact_intervals
-
-    loaded = contact_intervals(result.events, ("left", "right"), 0.0, result.end_time, {})
-    grid = np.arange(start, end, 1e-3)
-    on = []
-    for intervals in loaded.values():
-        mask = np.zeros(grid.size, dtype=bool)
-        for a, b in intervals:
-            mask |= (grid >= a) & (grid < b)
-        on.append(mask)
-    some, both = on[0] | on[1], on[0] & on[1]
-    return 1.0 - float(some.mean()), float(both.sum()) / max(float(some.sum()), 1.0)
+    fractions = support_fractions(result.events, SIDES, start, end, {}, resolution=1e-3)
+    return fractions.flight, fractions.double_support
