@@ -239,19 +239,7 @@ def make_hit_check(spec: RobotSpec, riser_normal: float) -> Callable[[int], str]
         robot, foot = list(spec.robot_geom), list(spec.foot_geom)
         labels = geom_labels(spec.model)
 
-        def robot_hit(n_con: int) -> str:
-            # riser_hit's test inlined (it runs every control call); riser_hit describes
-            # the first contact that hits, the one this finds.
-            con = d.contact
-            frame = con.frame
-            for i, (g0, g1) in enumerate(con.geom.tolist()):
-                if robot[g0] == robot[g1]:
-                    continue
-                if (nonfoot and not (foot[g0] or foot[g1])) or abs(frame.item(i, 0)) > riser_normal:
-                    return riser_hit(d, robot, foot, riser_normal, nonfoot, labels)
-            return ""
-
-        return robot_hit
+        return lambda n_con: riser_hit(d, robot, foot, riser_normal, nonfoot, labels)
 
     def sole_hit(n_con: int) -> str:
         fr = d.contact.frame
