@@ -1,8 +1,8 @@
 """The walking controller's swing path: the knee's fold (:func:`swing_fold`), a swing's
 state halfway along it (:func:`mid_swing_start`), and the path as one compiled kernel
 (:func:`swing_command`):
-:meth:`controllers.walker.controller.WalkController._swing` evaluates the path three
-times a control period (now and one :data:`~controllers.walker.controller.RATE_STEP`
+:meth:`controllers.walker.swing.SwingLegs._swing` evaluates the path three
+times a control period (now and one :data:`~controllers.walker.swing.RATE_STEP`
 either side, for its rates and accelerations), ~30 us of Python arithmetic; this takes
 ~2 us. The arithmetic is :meth:`WalkController._swing_targets`'s and
 :func:`controllers.walker.kinematics.hip_for_leg_angle`'s, written out in the same order
