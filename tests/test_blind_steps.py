@@ -2,17 +2,17 @@
 3 m/s, sensing through the IMU/encoder estimator (issue "A leg a lab could build").
 
 Blind, the controller plans every landing on flat ground; what lets it meet a rise it
-cannot see is foot clearance: at a 1.2 m apex the straight 1 m leg's foot is 20 cm above
-the take-off ground at the top of the flight. At the default 1.1 m it is 10 cm, and the
-10 cm rise then stops the leg: at 1 m/s the foot meets the riser (and, were the foot let
-slide, the lower piston strikes the nosing), at 2 m/s the leg falls.
+cannot see is foot clearance, so a blind hop's default target apex is
+:data:`~leg_sim.commands.hop.BLIND_APEX` (1.2 m: the straight 1 m leg's foot is 20 cm above
+the take-off ground at the top of the flight). At the known-course default of 1.1 m it is
+10 cm, and the 10 cm rise then makes the leg fall at 1 and 2 m/s; the last test keeps
+that evidence for the blind default.
 """
 
 import pytest
 
-from leg_sim.commands.hop import hop
+from leg_sim.commands.hop import BLIND_APEX, DEFAULT_APEX, hop
 
-BLIND_APEX = 1.2  # m, see the module doc
 STEP_X = 6.0  # m, where the unseen step is (the first segment's length)
 
 
@@ -29,16 +29,9 @@ def _single_step(tmp_path, rise: float):
 @pytest.mark.parametrize("speed", [1.0, 2.0, 3.0])
 @pytest.mark.parametrize("rise", [-0.2, 0.1])
 def test_an_unseen_single_step_is_crossed_blind(tmp_path, rise, speed):
-    run = hop(
-        _single_step(tmp_path, rise),
-        speed=speed,
-        apex=BLIND_APEX,
-        blind=True,
-        estimator=True,
-        seed=0,
-    )
+    run = hop(_single_step(tmp_path, rise), speed=speed, blind=True, estimator=True, seed=0)
     s = run.summary
-    assert s["blind"] and s["estimator"]
+    assert s["blind"] and s["estimator"] and s["target_apex"] == BLIND_APEX
     assert s["status"] == "completed", s["message"]  # no fall, no part but the foot touched
     # The course starts at x = 0, so the step's edge is at x = 6 m: the leg hopped on,
     # landing beyond it on the new level, until the course's end at 14 m.
@@ -46,3 +39,13 @@ def test_an_unseen_single_step_is_crossed_blind(tmp_path, rise, speed):
     assert len(landed_beyond) >= 3
     if rise > 0:
         assert s["max_step_climbed"] >= rise - 1e-3
+
+
+@pytest.mark.parametrize("speed", [1.0, 2.0])
+def test_the_known_course_apex_does_not_clear_an_unseen_rise_blind(tmp_path, speed):
+    """Why the blind default apex is higher: at 1.1 m the unseen 10 cm rise at 1 and 2 m/s
+    ends in a fall within 3 m past the step (at 3 m/s the flights are long enough)."""
+    s = hop(_single_step(tmp_path, 0.1), speed=speed, apex=DEFAULT_APEX, blind=True,
+            estimator=True, seed=0).summary  # fmt: skip
+    assert s["status"] == "fell", s["message"]
+    assert STEP_X < s["end_x"] < STEP_X + 3.0

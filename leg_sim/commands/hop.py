@@ -34,6 +34,21 @@ HELP = (
 #: Default course (a built-in name understood by leg_sim.physics.build_scene).
 DEFAULT_COURSE = "default"
 
+#: Target apex height (m above the ground) when the course is known: the stairs planner
+#: raises it before a climb where it needs to.
+DEFAULT_APEX = 1.1
+#: Target apex height (m) when blind. Unable to see a rise, the leg's only defence is foot
+#: clearance: the straight 1 m leg's foot is apex - 1 m above the take-off ground at the
+#: top of the flight, so 1.2 m clears an unseen 10 cm rise with 10 cm to spare. At 1.1 m an
+#: unseen 10 cm rise stops the leg at 1 and 2 m/s (tests/test_blind_steps.py).
+BLIND_APEX = 1.2
+
+
+def default_apex(blind: bool) -> float:
+    """The target apex height (m) a hop uses when none is given: :data:`BLIND_APEX` when
+    ``blind``, else :data:`DEFAULT_APEX`."""
+    return BLIND_APEX if blind else DEFAULT_APEX
+
 
 @dataclass
 class HopRun:
@@ -61,7 +76,7 @@ def hop(
     course=None,
     *,
     speed: float = 1.0,
-    apex: float = 1.1,
+    apex: float | None = None,
     seed: int = 0,
     blind: bool = False,
     max_time: float | None = None,
@@ -78,12 +93,12 @@ def hop(
 ) -> HopRun:
     """Hop over ``course`` (a ``Course``, a built-in name or a TOML path; None = default).
 
-    ``speed`` (m/s) and ``apex`` (m above the ground) are the targets of every apex and
-    the initial state; ``seed`` drives the sensor noise; ``blind`` hides the course
-    height map from the controller; ``max_time`` (s, default: enough for the course at
-    the target speed). ``leg_edit``: a hashable callable that edits the leg's MJCF before
-    it is compiled (another leg design; the controller gets that leg's parameters and a
-    calibration made for it).
+    ``speed`` (m/s) and ``apex`` (m above the ground; None: :func:`default_apex`, 1.1 m,
+    or 1.2 m when blind) are the targets of every apex and the initial state; ``seed``
+    drives the sensor noise; ``blind`` hides the course height map from the controller;
+    ``max_time`` (s, default: enough for the course at the target speed). ``leg_edit``: a
+    hashable callable that edits the leg's MJCF before it is compiled (another leg design;
+    the controller gets that leg's parameters and a calibration made for it).
     ``estimator``: sense with the torso IMU and encoders only
     (``sensing="imu"``) and feed the controller a Kalman filter's body state
     (docs/sensing.md) instead of the true state plus noise; ``map_error`` (m): sd of the
@@ -97,7 +112,7 @@ def hop(
     from leg_sim.sim import RolloutConfig, rollout
 
     speed = check_real("speed", speed, lo=0.0, hi=5.0)
-    apex = check_real("apex", apex, lo=1.0, hi=1.6)
+    apex = default_apex(blind) if apex is None else check_real("apex", apex, lo=1.0, hi=1.6)
     seed = check_int("seed", seed, lo=0, hi=2**63 - 1)
     crs = _load_course(course)
     physics = _scene(crs, build_scene, leg_edit)
@@ -229,7 +244,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="course TOML file or built-in name (see `leg-sim courses`; "
                         f"default: {DEFAULT_COURSE})")  # fmt: skip
     parser.add_argument("--speed", type=real, default=1.0, help="target apex speed, m/s")
-    parser.add_argument("--apex", type=real, default=1.1, help="target apex height, m")
+    parser.add_argument("--apex", type=real, default=None,
+                        help=f"target apex height, m (default {DEFAULT_APEX}; "
+                        f"{BLIND_APEX} with --blind)")  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     parser.add_argument("--blind", action="store_true", help="hide the course map")
     parser.add_argument("--estimator", action="store_true",
@@ -266,7 +283,7 @@ def leg_limits(apex: float):
     )
 
 
-def checked_course(spec: str | None, apex: float = 1.1, flag: str = "--course"):
+def checked_course(spec: str | None, apex: float = DEFAULT_APEX, flag: str = "--course"):
     """The course of a ``--course`` value (a TOML file or a built-in name; None = the
     default), with one warning line on stderr per thing it asks beyond the leg hopping at
     target apex ``apex`` (m; :mod:`leg_sim.course_limits`); an unknown course is an
@@ -290,6 +307,8 @@ def checked_course(spec: str | None, apex: float = 1.1, flag: str = "--course"):
 def run(args: argparse.Namespace) -> int:
     check_int("--seed", args.seed, lo=0, hi=2**63 - 1)
     check_real("--speed", args.speed, lo=0.0, hi=5.0)
+    if args.apex is None:
+        args.apex = default_apex(args.blind)
     check_real("--apex", args.apex, lo=1.0, hi=1.6)
     check_real("--map-error", args.map_error, lo=0.0, hi=0.05)
     if args.max_time is not None:
