@@ -283,7 +283,13 @@ def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit(
     hm = np.zeros((4, 8))
     hm[0, 0], hm[0, 6], hm[1, 1], hm[1, 7], hm[2, 2], hm[3, 3] = 1, -1, 1, -1, 1, 1
     rm = np.diag([1e-6, 1e-6, 4e-4, 4e-4])
-    for _ in range(20):
+    for k in range(30):
+        if k % 3 == 2:  # a covariance with exact zeros, as the filter's reset gives
+            cov0 = np.diag(rng.uniform(1e-6, 1.0, 8))
+            cov0[6, 0] = cov0[0, 6] = -0.5 * cov0[0, 0]  # a foot pinned to the hip
+        elif k % 3 == 1:
+            a = rng.standard_normal((8, 8))
+            cov0 = a @ a.T + 8 * np.eye(8)
         o = SimpleNamespace(
             joint_pos=np.array([0.3, 0.01, 0.2, 0.005]) + 0.1 * rng.standard_normal(4),
             joint_vel=rng.standard_normal(4),
@@ -298,6 +304,35 @@ def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit(
         kernels.measure(want_s, want_c, y, hm, rm)
         got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
         lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius])
-        kernels.stance_measure(got_s, got_c, o.joint_pos, o.joint_vel, lengths, psi0, got_y, hm, rm)
+        kernels.stance_measure(got_s, got_c, o.joint_pos, o.joint_vel, lengths, psi0, got_y, rm)
         assert got_y.tolist() == y.tolist()
-        assert got_s.tolist() == want_s.tolist() and got_c.tolist() == want_c.tolist()
+        # bytes: the same bits, the signs of zeros included
+        assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
+
+
+def test_the_fused_filter_step_is_predict_then_the_stance_measurement_bit_for_bit():
+    """filter_step (one compiled call a control period) against predict and
+    stance_measure called in turn, in flight and in stance, with and without a period."""
+    from controllers.hopper import estimator_kernels as kernels
+
+    rng = np.random.default_rng(5)
+    lengths = np.array([0.5, 0.52, 0.03])
+    rm = np.diag([2.25e-6, 2.25e-6, 4e-4, 4e-4])
+    for k in range(24):
+        a = rng.standard_normal((8, 8))
+        cov0, state0 = a @ a.T + 8 * np.eye(8), rng.standard_normal(8)
+        q, dq = 0.1 * rng.standard_normal(4), rng.standard_normal(4)
+        dt = 0.0 if k % 4 == 3 else 0.005
+        ax, az, psi0 = (float(v) for v in rng.standard_normal(3))
+        stance = bool(k % 2)
+        want_s, want_c, want_y = state0.copy(), cov0.copy(), np.zeros(4)
+        if dt > 0.0:
+            kernels.predict(want_s, want_c, dt, ax, az, 0.0025, 1e-8 * dt)
+        if stance:
+            kernels.stance_measure(want_s, want_c, q, dq, lengths, psi0, want_y, rm)
+        got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
+        kernels.filter_step(
+            got_s, got_c, dt, ax, az, 0.0025, 1e-8 * dt, stance, q, dq, lengths, psi0, got_y, rm
+        )
+        assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
+        assert got_y.tobytes() == want_y.tobytes()

@@ -90,12 +90,10 @@ class HipEstimator:
         self.tuning = tuning or EstimatorTuning()
         tn = self.tuning
         self.g = float(leg.gravity)
+        # Measured: x - foot x, z - foot z, vx, vz (the H of the compiled stance update).
         self.r_meas = np.diag([tn.sd_pos**2] * 2 + [tn.sd_vel**2] * 2)
-        # Measured: x - foot x, z - foot z, vx, vz.
-        self._h = np.zeros((4, _N))
-        self._h[0, 0], self._h[0, 6] = 1.0, -1.0
-        self._h[1, 1], self._h[1, 7] = 1.0, -1.0
-        self._h[2, 2] = self._h[3, 3] = 1.0
+        self._qa = (tn.q_flight * tn.q_flight, tn.q_stance * tn.q_stance)  # by stance
+        self._qb = tn.q_bias**2  # the bias random walk's variance per second
         #: What the compiled stance measurement needs (m): upper, lower length, foot radius.
         self._lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius], dtype=float)
         self._y = np.zeros(4)  # the stance measurement, refilled in place
@@ -135,35 +133,37 @@ class HipEstimator:
         return kernels.foot_vector(o.joint_pos, o.joint_vel, self._lengths)
 
     def update(self, o) -> None:
-        """Predict to ``o.time`` with the IMU, then measure when the foot is down."""
+        """Predict to ``o.time`` with the IMU, then measure when the foot is down (one
+        compiled call, :func:`~controllers.hopper.estimator_kernels.filter_step`, unless
+        the foot is pinned on this call)."""
         ax, az = o.accel.tolist()  # the IMU's x and z; its z less gravity below
         t = float(o.time)
         dt = t - self._t
-        if dt > 0.0:
-            self._predict(dt, ax, az - self.g)
+        qa = self._qa[self.stance]  # the process noise of the phase the period was in
         self._t = t
         tn = self.tuning
         f = o.foot_force
+        pinned = False  # the foot is pinned on this call (its x joins the state)
         if self._touch_time is not None:  # foot down: measure once it has settled
             if f < tn.touch_off and self.stance:
                 self._touch_time = None
                 self.stance = False
             elif not self.stance and t - self._touch_time >= tn.settle:
-                self.stance = True
-                self._touchdown(o)
+                self.stance = pinned = True
         elif f > tn.touch_on:
             self._touch_time = t
         if self._touch_time is not None and not self.stance and f < tn.touch_on:
             self._touch_time = None  # a brush, not a stance
-        if self.stance:
+        if pinned:  # the prediction, the foot joining the state, its measurement
+            if dt > 0.0:
+                kernels.predict(self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt)
+            self._touchdown(o)
             self._measure(o)
-
-    def _predict(self, dt: float, ax: float, az: float) -> None:
-        """Advance by ``dt`` (s) with the world-frame specific force less gravity
-        (``ax``, ``az``, m/s^2)."""
-        tn = self.tuning
-        q = tn.q_stance if self.stance else tn.q_flight
-        kernels.predict(self.state, self.cov, dt, ax, az, q * q, tn.q_bias**2 * dt)
+            return
+        kernels.filter_step(
+            self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt, self.stance,
+            o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
+        )  # fmt: skip
 
     def _touchdown(self, o) -> None:
         """Pin the foot centre: it joins the state as the hip's position plus f(q), as
@@ -201,5 +201,5 @@ class HipEstimator:
         roll since touchdown, formed in the compiled step)."""
         kernels.stance_measure(
             self.state, self.cov, o.joint_pos, o.joint_vel, self._lengths, self._psi0,
-            self._y, self._h, self.r_meas,
+            self._y, self.r_meas,
         )  # fmt: skip

@@ -84,12 +84,56 @@ def foot_vector(joint_pos, joint_vel, lengths):  # pragma: no cover
 
 
 @njit(cache=True)
-def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  # pragma: no cover
-    """:func:`measure` with the stance measurement formed here: the foot centre rolls on
-    its sphere from the shank pitch ``psi0`` (rad, ``knee - hip`` when it was pinned) and
-    sits at the hip plus the encoders' hip-to-foot-centre vector. ``joint_pos``/``joint_vel``:
-    hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``: upper length,
-    lower length, foot radius (m); ``y`` (4) takes ``(x - fx, z - fz, vx, vz)``."""
+def stance_update(state, cov, y, r):  # pragma: no cover - compiled
+    """:func:`measure` for the stance measurement's own H, ``y = (x - fx, z - fz, vx, vz)``
+    (state entries 0 - 6, 1 - 7, 2, 3), with ``r`` the diagonal 4 x 4 R: the same bits.
+
+    A product with that H (entries 0 and +-1, at most two nonzero a row) is one sum of one
+    or two terms in any order, so it is written out; the dense products (the gain times the
+    innovation, the Joseph form's, ``K R K^T``) and the solve stay the BLAS/LAPACK calls of
+    :func:`measure`. ``+ 0.0`` turns a -0 into the +0 a BLAS sum of zeros gives.
+    """
+    n = cov.shape[0]
+    ph = np.empty((n, 4))  # P H^T
+    for i in range(n):
+        ph[i, 0] = cov[i, 0] - cov[i, 6]
+        ph[i, 1] = cov[i, 1] - cov[i, 7]
+        ph[i, 2] = cov[i, 2] + 0.0
+        ph[i, 3] = cov[i, 3] + 0.0
+    s = np.empty((4, 4))  # H P H^T + R
+    for j in range(4):
+        s[0, j] = (ph[0, j] - ph[6, j]) + r[0, j]
+        s[1, j] = (ph[1, j] - ph[7, j]) + r[1, j]
+        s[2, j] = (ph[2, j] + 0.0) + r[2, j]
+        s[3, j] = (ph[3, j] + 0.0) + r[3, j]
+    gain = np.linalg.solve(s, ph.T).T
+    innovation = np.empty(4)
+    innovation[0] = y[0] - (state[0] - state[6])
+    innovation[1] = y[1] - (state[1] - state[7])
+    innovation[2] = y[2] - (state[2] + 0.0)
+    innovation[3] = y[3] - (state[3] + 0.0)
+    state += gain @ innovation
+    i_kh = np.empty((n, n))  # I - K H
+    kr = np.empty((n, 4))  # K R
+    for i in range(n):
+        for j in range(n):
+            i_kh[i, j] = 1.0 if i == j else 0.0
+        for j in range(4):
+            i_kh[i, j] -= gain[i, j] + 0.0
+            kr[i, j] = gain[i, j] * r[j, j] + 0.0
+        i_kh[i, 6] -= -gain[i, 0] + 0.0
+        i_kh[i, 7] -= -gain[i, 1] + 0.0
+    cov[:, :] = i_kh @ cov @ i_kh.T + kr @ gain.T
+
+
+@njit(cache=True)
+def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, r):  # pragma: no cover
+    """:func:`stance_update` with the stance measurement formed here: the foot centre rolls
+    on its sphere from the shank pitch ``psi0`` (rad, ``knee - hip`` when it was pinned)
+    and sits at the hip plus the encoders' hip-to-foot-centre vector. ``joint_pos``/
+    ``joint_vel``: hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``lengths``:
+    upper length, lower length, foot radius (m); ``y`` (4) takes ``(x - fx, z - fz, vx,
+    vz)``; ``r``: the diagonal 4 x 4 R."""
     hip, knee, dhip, dknee = joint_pos[0], joint_pos[2], joint_vel[0], joint_vel[2]
     foot_r = lengths[2]
     fx, fz, fvx, fvz = foot_vector(joint_pos, joint_vel, lengths)
@@ -98,4 +142,16 @@ def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, hm, r):  
     y[1] = -fz
     y[2] = foot_r * (dknee - dhip) - fvx
     y[3] = -fvz
-    measure(state, cov, y, hm, r)
+    stance_update(state, cov, y, r)
+
+
+@njit(cache=True)
+def filter_step(
+    state, cov, dt, ax, az, qa, qb, stance, joint_pos, joint_vel, lengths, psi0, y, r
+):  # pragma: no cover - compiled
+    """One control call of the filter in one compiled call: :func:`predict` when ``dt`` >
+    0, then :func:`stance_measure` when ``stance`` (the arguments are theirs)."""
+    if dt > 0.0:
+        predict(state, cov, dt, ax, az, qa, qb)
+    if stance:
+        stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, r)
