@@ -23,6 +23,10 @@ import numpy as np
 
 from leg_sim.drive_model import is_dcmotor, motor_drive
 from leg_sim.robot_spec import RobotSpec
+from leg_sim.rollout_kernels import meter_sample
+
+#: Rows of the drive meter's first sample buffer (control calls; it doubles when full).
+_ROWS = 4096
 
 
 class Meter(NamedTuple):
@@ -49,30 +53,34 @@ def make_meter(spec: RobotSpec) -> Meter:
     # qvel, read as the log reads it (MuJoCo's actuator_velocity is a step older)
     dofs = np.array([m.jnt_dofadr[m.actuator_trnid[a, 0]] for a in ids])
     force, qvel = d.actuator_force, d.qvel
-    take_force, take_qvel = force.take, qvel.take  # bound: one call per sample
-    times: list[float] = []
-    forces: list[np.ndarray] = []
-    speeds: list[np.ndarray] = []
+    # One preallocated row per sample (time, forces, speeds), doubled when full: a compiled
+    # copy costs less than two ``take`` arrays and three list appends a control call.
+    nd = ids.size
+    buf = np.empty((_ROWS, 1 + 2 * nd))
+    rows = _ROWS
+    n = 0
 
     def sample(t: float) -> None:
-        times.append(t)
-        forces.append(take_force(ids))
-        speeds.append(take_qvel(dofs))
+        nonlocal buf, rows, n
+        if n == rows:
+            buf = np.concatenate((buf, np.empty_like(buf)))
+            rows = buf.shape[0]
+        meter_sample(buf, n, t, force, ids, qvel, dofs)
+        n += 1
 
     def totals() -> dict[str, np.ndarray]:
-        n = ids.size
-        if not times:
-            zero = np.zeros(n)
+        if n == 0:
+            zero = np.zeros(nd)
             return {k: zero for k in ("force", "speed", "power", "drawn", "net", "mech", "cu")}
-        t = np.array(times)
-        f_act = np.array(forces)  # rotor N m for a motor, control units for a source
-        v_act = np.array(speeds) * gear  # rotor rad/s, or gear x joint speed
+        t = buf[:n, 0].copy()
+        f_act = buf[:n, 1 : 1 + nd].copy()  # rotor N m for a motor, control units for a source
+        v_act = buf[:n, 1 + nd :].copy() * gear  # rotor rad/s, or gear x joint speed
         p_mech = f_act * v_act  # the same power in any units
         p_cu = r * (f_act / k) ** 2
         p_el = p_cu + p_mech
 
         def integral(p: np.ndarray) -> np.ndarray:
-            return np.trapezoid(p, t, axis=0) if t.size > 1 else np.zeros(n)
+            return np.trapezoid(p, t, axis=0) if t.size > 1 else np.zeros(nd)
 
         return {
             "force": np.abs(f_act * to_joint_force).max(axis=0),

@@ -51,3 +51,16 @@ def apply_servo(force, target, velocity, kp, kd, applied, drives, gear, gainprm,
             b[1] = -p / g2
             b[2] = -dd / g2
             ctrl[j] = g * tg
+
+
+@njit(cache=True)
+def meter_sample(buf, n, t, force, ids, qvel, dofs):
+    """Row ``n`` of the drive meter's ``buf`` (:func:`leg_sim.drive_energy.make_meter`):
+    the time ``t`` (s), then ``force[ids]`` (the drives' actuator forces), then
+    ``qvel[dofs]`` (their joints' speeds): copies, as ``take`` made them."""
+    row = buf[n]
+    row[0] = t
+    k = ids.size
+    for i in range(k):
+        row[1 + i] = force[ids[i]]
+        row[1 + k + i] = qvel[dofs[i]]

@@ -176,7 +176,7 @@ def make_imu_sense(
     rng = np.random.default_rng(cfg.seed)
     bias = rng.standard_normal(adr.size) * np.array([bias_of.get(c, 0.0) for c in layout.noise])
     scalars = layout.scalars
-    block, row = np.zeros((0, adr.size)), 0
+    block, row = np.zeros((0, adr.size)), NOISE_BLOCK  # the first call draws a block
     acc = _span([i for i, c in enumerate(layout.noise) if c == "accel"])
     vel = _span([i for i, c in enumerate(layout.noise) if c == "velocity"])
     if acc is None or vel is None or acc.stop - acc.start != vel.stop - vel.start:
@@ -191,19 +191,26 @@ def make_imu_sense(
     run_table = np.array(quantised, dtype=np.intp).reshape(-1, 2)
     pitch = _pitch_index(layout.noise, acc)
 
+    # A one-foot robot's force comes back from the kernel, clamped; several are set here.
+    single = scalars[0][0] if len(scalars) == 1 else None
+    force_i = scalars[0][1] if single is not None else -1
+
     def sense_imu(t: float) -> Any:
         nonlocal block, row, last_t
         obs.time = t
-        if row >= block.shape[0]:
+        if row >= NOISE_BLOCK:
             block = rng.standard_normal((NOISE_BLOCK, adr.size)) * sd + bias
             row = 0
         dt = t - last_t if last_t is not None and t > last_t else 0.0
-        sense_step(
-            sensordata, adr, gather, acc_span, vel_span, last_v, dt, g_axes, block[row],
-            run_table, lsb, pitch,
+        f = sense_step(
+            sensordata, adr, gather, acc_span, vel_span, last_v, dt, g_axes, block, row,
+            run_table, lsb, pitch, force_i,
         )  # fmt: skip
         last_t = t
         row += 1
+        if single is not None:
+            setattr(obs, single, f)
+            return obs
         for name, i in scalars:
             f = float(gather[i])
             setattr(obs, name, f if f > 0.0 else 0.0)

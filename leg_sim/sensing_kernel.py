@@ -21,15 +21,17 @@ from numba import njit
 
 @njit(cache=True)
 def sense_step(
-    sensordata, adr, gather, acc, vel, last_v, dt, g_axes, noise, runs, lsb, pitch
+    sensordata, adr, gather, acc, vel, last_v, dt, g_axes, noise, row, runs, lsb, pitch, force
 ):  # pragma: no cover - compiled
     """Fill ``gather`` (``sensordata[adr]``); where ``dt`` > 0 (s since the last call)
     its accelerometer entries ``acc[0]:acc[1]`` become ``(v - last_v) / dt - g_axes``
     from the velocity entries ``vel[0]:vel[1]`` (world axes); with ``pitch`` >= 0 (the
     index of the true torso pitch in ``gather``; the accelerometer then has two axes, x
     and z) that world-frame specific force is turned into the pitched torso's frame,
-    ``a_b = R_y(pitch)^T a_w``; ``last_v`` takes the new velocities; ``noise`` is added;
-    each run ``runs[k] = (start, stop)`` is rounded to its ``lsb``."""
+    ``a_b = R_y(pitch)^T a_w``; ``last_v`` takes the new velocities; the noise block's
+    row ``noise[row]`` is added; each run ``runs[k] = (start, stop)`` is rounded to its
+    ``lsb``. Returns ``gather[force]`` clamped at 0 (NaN gives 0; ``force`` < 0: 0.0),
+    the one foot's force a one-foot robot's observation shows."""
     for i in range(adr.size):
         gather[i] = sensordata[adr[i]]
     n = acc[1] - acc[0]
@@ -46,10 +48,14 @@ def sense_step(
     for j in range(n):
         last_v[j] = gather[vel[0] + j]
     for i in range(adr.size):
-        gather[i] = gather[i] + noise[i]
+        gather[i] = gather[i] + noise[row, i]
     for k in range(runs.shape[0]):
         for i in range(runs[k, 0], runs[k, 1]):
             gather[i] = round(gather[i] / lsb[i]) * lsb[i]
+    if force < 0:
+        return 0.0
+    f = gather[force]
+    return f if f > 0.0 else 0.0
 
 
 @njit(cache=True)

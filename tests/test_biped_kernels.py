@@ -111,3 +111,33 @@ def test_gather_noisy_matches_take_and_add() -> None:
     gather_noisy(sensordata, adr, got, noise)
     want = np.add(sensordata.take(adr), noise)
     assert got.tobytes() == want.tobytes()
+
+
+def test_sense_step_compiled_is_its_python_source_bit_for_bit() -> None:
+    """The IMU sensing stage's kernel against its own Python (``py_func``) over a run of
+    calls: the gathers, the velocities it keeps and the clamped force it returns (NaN and
+    -0 give 0), with and without a pitched torso and a returned force."""
+    from leg_sim.sensing_kernel import sense_step
+
+    rng = np.random.default_rng(4)
+    adr = np.arange(12, dtype=np.intp)
+    acc, vel = np.array([2, 4], dtype=np.intp), np.array([4, 6], dtype=np.intp)
+    runs, lsb = np.array([[0, 4]], dtype=np.intp), np.full(12, 1e-3)
+    g_axes = np.array([0.0, -9.81])
+    noise = rng.normal(size=(6, 12)) * 0.01
+    frames = rng.normal(size=(6, 12)) * 5.0
+    frames[0] = 0.0
+    noise[:, 7] = 0.0  # the force as sensed: NaN, -0 and -3 N come back as 0
+    frames[:, 7] = np.nan, -0.0, -3.0, 4.0, 0.0, 250.0
+    for pitch, force in ((-1, 7), (6, 7), (-1, -1)):
+        out = {}
+        for name, fn in (("compiled", sense_step), ("python", sense_step.py_func)):
+            gather, last_v, trace = np.zeros(12), np.zeros(2), []
+            for row, sensordata in enumerate(frames):
+                dt = 0.0 if row == 0 else 0.005
+                f = fn(sensordata, adr, gather, acc, vel, last_v, dt, g_axes, noise, row,
+                       runs, lsb, pitch, force)  # fmt: skip
+                trace.append((gather.tobytes(), last_v.tobytes(), np.float64(f).tobytes()))
+            out[name] = trace
+        assert out["compiled"] == out["python"]
+        assert [t[2] for t in out["compiled"]][:3] == [np.float64(0.0).tobytes()] * 3

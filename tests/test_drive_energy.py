@@ -70,3 +70,32 @@ def test_energy_is_the_integral_of_the_logged_power(run):
         assert summary["drives"][name]["energy_j"] == pytest.approx(drawn, rel=2e-3)
         work = np.trapezoid(np.maximum(col[force] * col[speed], 0.0), t)
         assert summary["drives"][name]["mechanical_work_j"] == pytest.approx(work, rel=2e-3)
+
+
+def test_the_meter_buffer_grows_and_its_kernel_copies_as_python_does(monkeypatch):
+    """A meter whose sample buffer starts at 8 rows (so it doubles many times) reports
+    what the default one does over the same states, and the compiled row copy writes
+    what its Python source writes, bit for bit."""
+    from leg_sim import drive_energy
+    from leg_sim.physics import build_scene
+    from leg_sim.rollout_kernels import meter_sample
+
+    physics = build_scene("flat")
+    spec = physics.rollout_spec()
+    m, d = spec.model, spec.data
+    meters = [drive_energy.make_meter(spec)]
+    monkeypatch.setattr(drive_energy, "_ROWS", 8)
+    meters.append(drive_energy.make_meter(spec))
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        d.ctrl[:] = rng.uniform(-1.0, 1.0, m.nu)
+        mujoco.mj_step(m, d, 5)
+        for meter in meters:
+            meter.sample(float(d.time))
+    assert meters[0].report() == meters[1].report()
+    ids, dofs = np.array([2, 0]), np.array([1, 3])
+    rows = [np.zeros((2, 5)), np.zeros((2, 5))]
+    for fn, buf in zip((meter_sample, meter_sample.py_func), rows, strict=True):
+        fn(buf, 1, 0.25, d.actuator_force, ids, d.qvel, dofs)
+    assert rows[0].tobytes() == rows[1].tobytes()
+    assert rows[0][1].tolist() == [0.25, *d.actuator_force[ids], *d.qvel[dofs]]
