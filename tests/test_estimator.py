@@ -336,3 +336,20 @@ def test_the_fused_filter_step_is_predict_then_the_stance_measurement_bit_for_bi
         )
         assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
         assert got_y.tobytes() == want_y.tobytes()
+
+
+def test_the_compiled_centre_of_mass_is_its_python_arithmetic_bit_for_bit():
+    """LegKinematics.com's kernel against its own Python source (``py_func``: the
+    arithmetic it replaced, libm's sin and cos included) on random leg states."""
+    from controllers.hopper.kinematics import LegKinematics
+    from controllers.hopper.kinematics_kernels import com_state
+    from leg_sim.physics import build_scene, leg_params
+
+    design = LegKinematics(leg_params(build_scene("flat")))._design
+    rng = np.random.default_rng(8)
+    for _ in range(2000):
+        q = np.array([1.5, 0.02, 1.5, 0.02]) * rng.uniform(-1.0, 1.0, 4)
+        dq, body, vel = rng.normal(size=4) * 3.0, rng.normal(size=2), rng.normal(size=2)
+        got = com_state(q, dq, body, vel, design)
+        want = com_state.py_func(q, dq, body, vel, design)
+        assert np.array(got).tobytes() == np.array(want).tobytes()

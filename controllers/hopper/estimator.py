@@ -133,9 +133,9 @@ class HipEstimator:
         return kernels.foot_vector(o.joint_pos, o.joint_vel, self._lengths)
 
     def update(self, o) -> None:
-        """Predict to ``o.time`` with the IMU, then measure when the foot is down (one
-        compiled call, :func:`~controllers.hopper.estimator_kernels.filter_step`, unless
-        the foot is pinned on this call)."""
+        """Predict to ``o.time`` with the IMU, then measure when the foot is down (in
+        stance one compiled call, :func:`~controllers.hopper.estimator_kernels.filter_step`,
+        unless the foot is pinned on this call)."""
         ax, az = o.accel.tolist()  # the IMU's x and z; its z less gravity below
         t = float(o.time)
         dt = t - self._t
@@ -160,10 +160,13 @@ class HipEstimator:
             self._touchdown(o)
             self._measure(o)
             return
-        kernels.filter_step(
-            self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt, self.stance,
-            o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
-        )  # fmt: skip
+        if self.stance:
+            kernels.filter_step(
+                self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt, True,
+                o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
+            )  # fmt: skip
+        elif dt > 0.0:  # flight: the prediction alone (fewer arguments to pass)
+            kernels.predict(self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt)
 
     def _touchdown(self, o) -> None:
         """Pin the foot centre: it joins the state as the hip's position plus f(q), as

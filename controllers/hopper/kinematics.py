@@ -7,6 +7,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
+from controllers.hopper.kinematics_kernels import com_state
+
 
 class LumpedMasses(NamedTuple):
     """The leg's masses (kg) lumped at three points, as its design places them."""
@@ -36,6 +40,10 @@ class LegKinematics:
         #: Hip minus CoM height (m) with the straight leg vertical: the template's point
         #: mass is the hip, its flight is the CoM's, so apex heights are CoM + this offset.
         self.hip_offset = (mk * leg.upper_length + mf * (leg.l0 - leg.foot_radius)) / (mh + mk + mf)
+        #: What :meth:`com` needs: upper, lower length, foot radius (m), the masses (kg).
+        self._design = np.array(
+            [leg.upper_length, leg.lower_length, leg.foot_radius, mh, mk, mf], dtype=float
+        )
 
     def geometry(self, o) -> tuple[float, float]:
         """Straight-leg length (m) and angle from the horizontal (rad), from the joints."""
@@ -57,28 +65,7 @@ class LegKinematics:
         """Centre of mass (x, z) and velocity (vx, vz) from the torso estimate and the joints.
 
         The masses sit at the hip (m1 and the thigh), knee (m2 and the shank) and foot
-        centre (m3), as the leg's design places them (LegParams).
+        centre (m3), as the leg's design places them (LegParams); the arithmetic is the
+        compiled :func:`controllers.hopper.kinematics_kernels.com_state`.
         """
-        lp = self.leg
-        hip, upper_comp, knee, lower_comp = o.joint_pos.tolist()
-        dhip, upper_rate, dknee, lower_rate = o.joint_vel.tolist()
-        lu = lp.upper_length - upper_comp
-        ll = lp.lower_length - lp.foot_radius - lower_comp
-        sin_u, cos_u = math.sin(hip), math.cos(hip)  # thigh direction
-        sin_l, cos_l = math.sin(hip - knee), math.cos(hip - knee)  # shank direction
-        kx, kz = lu * sin_u, -lu * cos_u
-        kvx, kvz = -upper_rate * sin_u + lu * cos_u * dhip, upper_rate * cos_u + lu * sin_u * dhip
-        w = dhip - dknee
-        fx, fz = kx + ll * sin_l, kz - ll * cos_l
-        fvx = kvx - lower_rate * sin_l + ll * cos_l * w
-        fvz = kvz + lower_rate * cos_l + ll * sin_l * w
-        mh, mk, mf = self.masses
-        M = mh + mk + mf
-        bx, bz = o.body_pos.tolist()
-        bvx, bvz = o.body_vel.tolist()
-        return (
-            bx + (mk * kx + mf * fx) / M,
-            bz + (mk * kz + mf * fz) / M,
-            bvx + (mk * kvx + mf * fvx) / M,
-            bvz + (mk * kvz + mf * fvz) / M,
-        )
+        return com_state(o.joint_pos, o.joint_vel, o.body_pos, o.body_vel, self._design)
