@@ -2,11 +2,15 @@
 kernels, in place on the 8-state vector and its covariance: an 8 x 8 filter in NumPy
 spends its time in array calls (~25 us a control call), these take ~2 us.
 :func:`stance_measure` forms the stance measurement from the encoders in the same
-compiled call (the Python arithmetic it replaced, in the same order: the same bits).
+compiled call (the Python arithmetic it replaced, in the same order: the same bits), and
+updates with :func:`stance_update`, :func:`measure` for that measurement's H with the
+products by H written out (~1 us less a stance call, the same bits);
+:func:`filter_step` is a stance call's prediction and measurement in one call.
 
 State order: hip x, z, vx, vz; accelerometer bias x, z; stance foot centre x, z. Units:
-m, m/s, m/s^2, s. ``tests/test_estimator.py`` checks both against the filter's matrix
-equations written out in NumPy.
+m, m/s, m/s^2, s. ``tests/test_estimator.py`` checks :func:`predict` and :func:`measure`
+against the filter's matrix equations written out in NumPy, :func:`stance_measure`
+against :func:`measure` and :func:`filter_step` against its two steps, bit for bit.
 """
 
 from __future__ import annotations
