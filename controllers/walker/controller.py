@@ -55,6 +55,7 @@ from controllers.walker.swing import _PATH_METHODS, HIP, KNEE, THRUST, SwingLegs
 from controllers.walker.swing_path import mid_swing_start as mid_swing_start  # re-exported
 from controllers.walker.swing_path import swing_fold
 from controllers.walker.vlo import VloPlanner
+from controllers.walker.walk_core import CORE_METHODS, CompiledWalk
 from leg_sim.biped_robot import BipedGeometry, BipedObservation
 from leg_sim.rollout_types import JointCommand
 from leg_sim.templates.walker import WalkerParams
@@ -68,7 +69,7 @@ SCREW_KP, SCREW_KD = 1.5e7, 5.0e4
 STANCE_KNEE = -0.05
 
 
-class WalkController(SwingLegs):
+class WalkController(CompiledWalk, SwingLegs):
     """Walks the biped (see the module doc). ``geometry``: the biped's own build
     (:meth:`BipedGeometry.of`); ``gait``: the settings (:class:`WalkGait`)."""
 
@@ -127,6 +128,9 @@ class WalkController(SwingLegs):
         #: (thigh m, shank m, hip and knee rotor inertias kg m^2) for the kernel.
         self._legs = (geometry.thigh, geometry.shank, geometry.hip_rotor_inertia,
                       geometry.knee_rotor_inertia)  # fmt: skip
+        #: The control period compiled where these methods are this class's own.
+        own = all(getattr(type(self), n) is _OWN[n] for n in CORE_METHODS)
+        self._core_setup(own, (STANCE_KNEE, SCREW_KP, SCREW_KD))
 
     # -- the controller protocol ---------------------------------------------------------
     def reset(self, obs: BipedObservation) -> None:
@@ -147,9 +151,13 @@ class WalkController(SwingLegs):
         self.ground.start(obs.terrain, stance, stance_x)
         if abs(self._offset(obs, stance)[0]) < 0.01:
             self._vlo(obs, stance, reach[stance])
+        if self._core_on:
+            self._core_load()
 
     def act(self, obs: BipedObservation) -> JointCommand:
         """The drive command for this control period."""
+        if self._core_on:
+            return self._core_act(obs)
         self._obs = obs
         self._advance_phases(obs)
         cmd = self.command
@@ -306,3 +314,7 @@ class WalkController(SwingLegs):
         axis = -dz / max(math.hypot(dx, dz), 1e-6)  # cosine of the leg's angle from vertical
         stance = self.phases[i] == "stance"
         return self.ground.offset(i, stance, obs.time, hip_x, hip_vx, axis, self.alpha)
+
+
+#: The walking controller's own methods (:data:`CORE_METHODS`), as defined here.
+_OWN = {n: getattr(WalkController, n) for n in CORE_METHODS}
