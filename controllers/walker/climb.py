@@ -183,11 +183,11 @@ class VirtualGround:
             self._knots = ((0.5 * (px[1:] + px[:-1])).tolist(), mid.tolist())
         return self._line
 
-    def knot_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """The knots :meth:`line` interpolates: (midway x m, virtual ground height m)."""
+    def knot_arrays(self) -> np.ndarray:
+        """The knots :meth:`line` interpolates: rows midway x (m), virtual ground height
+        (m)."""
         self._points()
-        xs, ys = self._knots
-        return np.array(xs, dtype=float), np.array(ys, dtype=float)
+        return np.array(self._knots, dtype=float)
 
     def line(self, x: float) -> float:
         """The virtual ground's height (m) under the hip at ``x`` (m): linear between

@@ -55,16 +55,17 @@ class CompiledWalk:
         block = np.array([cmd.force, cmd.target, cmd.velocity, cmd.kp, cmd.kd])
         cmd.force, cmd.target, cmd.velocity, cmd.kp, cmd.kd = block
         self._core_cmd = block
-        self._core_state = np.zeros(K.N_STATE)
+        #: The kernel's state, then its parameters (:func:`~controllers.walker.
+        #: walk_kernel.walk_core`'s ``st``).
+        self._core_state = np.zeros(K.N_STATE + K.N_PARAMS)
         self._core_gait = None
-        self._core_par = np.zeros(K.N_PARAMS)
-        self._core_knots = (np.zeros(1), np.zeros(1))
+        self._core_knots = np.zeros((2, 1))
         self._core_code = -1
 
     def _core_params(self) -> None:
         """The parameter array for the gait now."""
         g, geo = self.gait, self.geometry
-        self._core_par[:] = [
+        self._core_state[K.N_STATE :] = [
             g.pitch_kp, g.pitch_kd, g.swing_share, g.load, g.hip_kp, g.hip_kd, g.knee_kp,
             g.knee_kd, 1.0 if g.rotor_feedforward else 0.0, g.swing_time, g.knee_rise,
             g.knee_fall, g.stair_knee_rise, g.stair_knee_fall, g.stair_margin,
@@ -77,11 +78,10 @@ class CompiledWalk:
     def _core_load(self) -> None:
         """The state array from the controller's and its ground's attributes."""
         ground = self.ground
-        xs, ys = ground.knot_arrays()
-        self._core_knots = (xs, ys)
+        self._core_knots = ground.knot_arrays()
         landing = ground.landing(self.alpha)
         riser = [math.nan if r is None else r for r in self._riser]
-        self._core_state[:] = [
+        self._core_state[: K.N_STATE] = [
             *(CODES[p] for p in self.phases), *(1.0 if p else 0.0 for p in self._past_vlo),
             *self._push_start, *self._lift_time, *self._lift_angle,
             *(f[0] for f in self._lift_foot), *(f[1] for f in self._lift_foot),
@@ -101,18 +101,14 @@ class CompiledWalk:
         self._obs = obs
         if self.gait is not self._core_gait:
             self._core_params()
-        st = self._core_state
-        xs, ys = self._core_knots
+        st, cmd = self._core_state, self._core_cmd
         args = (obs.time, obs.left_force, obs.right_force, obs.joint_pos, obs.joint_vel,
-                obs.body_pos, obs.body_vel, obs.pitch_state, st, self._core_par, xs, ys,
-                self._core_cmd)  # fmt: skip
-        code = K.walk_core(*args, True)
+                obs.body_pos, obs.body_vel, obs.pitch_state, st)  # fmt: skip
+        code = K.walk_core(*args, self._core_knots, cmd, True)
         if code < 0:
             self._advance_phases(obs)
-            self._core_load()
-            st = self._core_state
-            code = K.walk_core(*args[:8], st, self._core_par, *self._core_knots,
-                               self._core_cmd, False)  # fmt: skip
+            self._core_load()  # (the knots may be new)
+            code = K.walk_core(*args, self._core_knots, cmd, False)
         self.ground.last_offset = st[K.LAST_OFF : K.LAST_OFF + 2].tolist()
         if code & K.CROSSED_FLAG:
             self._crossed[:] = st[K.CROSSED : K.CROSSED + 2].tolist()
@@ -122,6 +118,6 @@ class CompiledWalk:
             phases = self.phases
             phases[0], phases[1] = NAMES[code & 3], NAMES[code >> 2]
             self.phase = f"{phases[0]}/{phases[1]}"
-        cmd = self.command
-        cmd.changed()
-        return cmd
+        command = self.command
+        command.changed()
+        return command

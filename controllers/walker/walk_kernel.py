@@ -296,13 +296,16 @@ def _event(st, par, f0, f1, dx0, dx1):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def walk_core(time, f0, f1, jp, jv, bp, bv, ps, st, par, xs, ys, cmd, check):  # pragma: no cover
+def walk_core(time, f0, f1, jp, jv, bp, bv, ps, st, knots, cmd, check):  # pragma: no cover
     """One control period of the walking controller at ``time`` (s): foot forces ``f0``,
     ``f1`` (N), joint readings ``jp``/``jv`` (2, 4), torso x, z ``bp`` and rates ``bv``,
-    pitch and rate ``ps``; state ``st`` and parameters ``par`` (the module's slots); the
-    virtual ground's knots ``xs``, ``ys`` (m); ``cmd`` (5, 6) the command's rows, written.
-    With ``check``, a period with a phase event returns -1 at once (nothing written);
-    else the code: leg 0's phase + 4 x leg 1's (+ :data:`CROSSED_FLAG`)."""
+    pitch and rate ``ps``; ``st`` the state (the module's slots) followed by the
+    parameters (from :data:`N_STATE`; one array: each argument costs ~0.1 us to pass); the
+    virtual ground's knots ``knots`` (midway x m, height m; 2, n); ``cmd`` (5, 6) the
+    command's rows, written. With ``check``, a period with a phase event returns -1 at
+    once (nothing written); else the code: leg 0's phase + 4 x leg 1's (+
+    :data:`CROSSED_FLAG`)."""
+    par, xs, ys = st[N_STATE:], knots[0], knots[1]
     pitch, pitch_rate, hip_x, hip_vx = ps[0], ps[1], bp[0], bv[0]
     dx0, dz0 = _sole(jp, 0, pitch, par)
     dx1, dz1 = _sole(jp, 1, pitch, par)
