@@ -1,19 +1,21 @@
 """The walking controller's compiled control period (:class:`CompiledWalk`, mixed into
 :class:`~controllers.walker.controller.WalkController`): its ``act`` through
-:func:`controllers.walker.walk_kernel.walk_core` between phase events, ~40 us of Python a
-control call less.
+:func:`controllers.walker.walk_kernel.walk_core` between phase events (on the flat walk
+~10 us a control call, the events' Python included, where the Python took ~45 us).
 
 The controller's Python attributes stay the truth. The kernel reads them from one state
-array (:data:`~controllers.walker.walk_kernel.N_STATE` slots), loaded
+array (:data:`~controllers.walker.walk_kernel.N_STATE` slots, then the gait's and the
+geometry's numbers, rewritten whenever ``gait`` is another object), loaded
 (:meth:`CompiledWalk._core_load`) after ``reset`` and after every period with a phase
-event (the events run in Python, :meth:`WalkController._advance_phases`, and change
-nothing but at events); what the kernel changes between them (the swing phases, each
-nut's last offset, when a swinging sole passed its riser) is written back each period.
-The gait's and the geometry's numbers are one parameter array, rebuilt whenever
-``gait`` is another object. A controller whose phase, swing, stance or nut methods are not
-the walking controller's own (a subclass, a probe patching one), or whose ground is not
-a :class:`~controllers.walker.climb.VirtualGround`, runs the Python (the reference
-``tests/test_walk_core.py`` checks the kernel against, to the bit).
+event: the events (a liftoff, a VLO, a touchdown) run in Python
+(:meth:`WalkController._advance_phases`), and nothing else changes that state between
+them. Code that does (a hook changing a leg's record, the ground's footholds or the
+energy goal outside an event) must call ``_core_load`` after it. What the kernel changes
+(the swing phases, each nut's last offset, when a swinging sole passed its riser) is
+written back every period. A controller whose phase, swing, stance or nut methods are not
+the walking controller's own (a subclass, a probe patching one), or whose ground is not a
+:class:`~controllers.walker.climb.VirtualGround`, runs the Python: the reference
+``tests/test_walk_core.py`` checks the kernel against, to the bit.
 """
 
 from __future__ import annotations
@@ -60,7 +62,8 @@ class CompiledWalk:
         self._core_state = np.zeros(K.N_STATE + K.N_PARAMS)
         self._core_gait = None
         self._core_knots = np.zeros((2, 1))
-        self._core_code = -1
+        #: The code of the phases last mirrored (-1: mirror now; None: load first).
+        self._core_code: int | None = None
 
     def _core_params(self) -> None:
         """The parameter array for the gait now."""
@@ -78,7 +81,8 @@ class CompiledWalk:
     def _core_load(self) -> None:
         """The state array from the controller's and its ground's attributes."""
         ground = self.ground
-        self._core_knots = ground.knot_arrays()
+        if ground.feet:  # (none before ``reset``: no knots, as ``line`` has none)
+            self._core_knots = ground.knot_arrays()
         landing = ground.landing(self.alpha)
         riser = [math.nan if r is None else r for r in self._riser]
         self._core_state[: K.N_STATE] = [
@@ -101,6 +105,8 @@ class CompiledWalk:
         self._obs = obs
         if self.gait is not self._core_gait:
             self._core_params()
+        if self._core_code is None:  # (an ``act`` before any ``reset``)
+            self._core_load()
         st, cmd = self._core_state, self._core_cmd
         args = (obs.time, obs.left_force, obs.right_force, obs.joint_pos, obs.joint_vel,
                 obs.body_pos, obs.body_vel, obs.pitch_state, st)  # fmt: skip
