@@ -28,6 +28,7 @@ from controllers.walker import walk_kernel as K
 from controllers.walker.climb import VirtualGround
 from controllers.walker.swing import HIP_LIMIT, RATE_STEP
 from controllers.walker.swing_path import PHASES
+from controllers.walker.walk_kernel import CROSSED, CROSSED_FLAG, walk_core
 from leg_sim.biped_robot import BipedObservation
 from leg_sim.rollout_types import JointCommand
 
@@ -110,15 +111,15 @@ class CompiledWalk:
         st, cmd = self._core_state, self._core_cmd
         args = (obs.time, obs.left_force, obs.right_force, obs.joint_pos, obs.joint_vel,
                 obs.body_pos, obs.body_vel, obs.pitch_state, st)  # fmt: skip
-        code = K.walk_core(*args, self._core_knots, cmd, True)
+        code, left, right = walk_core(*args, self._core_knots, cmd, True)
         if code < 0:
             self._advance_phases(obs)
             self._core_load()  # (the knots may be new)
-            code = K.walk_core(*args, self._core_knots, cmd, False)
-        self.ground.last_offset = st[K.LAST_OFF : K.LAST_OFF + 2].tolist()
-        if code & K.CROSSED_FLAG:
-            self._crossed[:] = st[K.CROSSED : K.CROSSED + 2].tolist()
-            code -= K.CROSSED_FLAG
+            code, left, right = walk_core(*args, self._core_knots, cmd, False)
+        self.ground.last_offset = [left, right]
+        if code & CROSSED_FLAG:
+            self._crossed[:] = st[CROSSED : CROSSED + 2].tolist()
+            code -= CROSSED_FLAG
         if code != self._core_code:
             self._core_code = code
             phases = self.phases

@@ -302,15 +302,15 @@ def walk_core(time, f0, f1, jp, jv, bp, bv, ps, st, knots, cmd, check):  # pragm
     pitch and rate ``ps``; ``st`` the state (the module's slots) followed by the
     parameters (from :data:`N_STATE`; one array: each argument costs ~0.1 us to pass); the
     virtual ground's knots ``knots`` (midway x m, height m; 2, n); ``cmd`` (5, 6) the
-    command's rows, written. With ``check``, a period with a phase event returns -1 at
-    once (nothing written); else the code: leg 0's phase + 4 x leg 1's (+
-    :data:`CROSSED_FLAG`)."""
+    command's rows, written. Returns (code, each nut's offset m): with ``check``, a period
+    with a phase event returns code -1 at once (nothing written); else the code is leg
+    0's phase + 4 x leg 1's (+ :data:`CROSSED_FLAG`)."""
     par, xs, ys = st[N_STATE:], knots[0], knots[1]
     pitch, pitch_rate, hip_x, hip_vx = ps[0], ps[1], bp[0], bv[0]
     dx0, dz0 = _sole(jp, 0, pitch, par)
     dx1, dz1 = _sole(jp, 1, pitch, par)
     if check and _event(st, par, f0, f1, dx0, dx1):
-        return -1
+        return -1, 0.0, 0.0
     dxs, dzs, forces = (dx0, dx1), (dz0, dz1), (f0, f1)
     swing_torque = 0.0
     crossed = 0
@@ -331,4 +331,4 @@ def walk_core(time, f0, f1, jp, jv, bp, bv, ps, st, knots, cmd, check):  # pragm
             share = _py_max(forces[i], 1.0) / total
             torque = share * (need - par[P_SHARE] * swing_torque)
             _stance(cmd, st, par, i, torque, time, dxs[i], dzs[i], hip_x, hip_vx, xs, ys)
-    return int(st[PH]) + 4 * int(st[PH + 1]) + crossed
+    return int(st[PH]) + 4 * int(st[PH + 1]) + crossed, st[LAST_OFF], st[LAST_OFF + 1]
