@@ -51,6 +51,12 @@ def template_only(ctl):
     return ctl
 
 
+def lqr_and_brake(ctl):
+    """Answer a push with the return map's LQR and the landing brake (no push map)."""
+    ctl.planner.push = None
+    return ctl
+
+
 def band(seeds: int, max_time: float, wrap) -> np.ndarray:
     """The largest deviation (y, beta, speed) of a VLO from the mean of the ones before."""
     worst = np.zeros(3)
@@ -97,8 +103,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=6)
     ap.add_argument("--max-time", type=float, default=30.0)
     ap.add_argument("--template", action="store_true", help="the template's deadbeat instead")
+    ap.add_argument("--no-push-map", action="store_true", help="the LQR and brake alone")
     args = ap.parse_args(argv)
-    wrap = template_only if args.template else None
+    wrap = template_only if args.template else lqr_and_brake if args.no_push_map else None
     own = band(args.seeds, args.max_time, wrap)
     print("band (y m, beta rad, speed m/s):", np.array2string(own, precision=5))
     print("per seed: status, recovery_strides, the count against the band above")

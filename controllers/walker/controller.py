@@ -235,6 +235,7 @@ class WalkController(SwingLegs):
         brake = 0.0 if steer else self._push_brake()
         shed = brake * self.gait.push_brake_work  # J the stabiliser plans as gone
         self.alpha = self.planner.plan(obs.time, y, vx, vz, not steer, shed)
+        brake = self.planner.landing_brake(brake)  # the push planner's after a push
         self._past_vlo[i] = True
         ground.brake = brake
         if brake > 0.0:

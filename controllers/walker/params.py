@@ -125,6 +125,14 @@ class WalkGait:
     recovery takes 11-12 strides (13 before) and ``--push 20 --push-time 5`` 9 (13):
     what is left is the swing of y and beta (module doc of
     :mod:`controllers.walker.stabiliser`).
+    ``push_map``: from the VLO a push is detected at (the gate above) until the state is
+    back near the fixed point, the push planner on the map identified from pushed walks
+    (:mod:`controllers.walker.push_map`, ``models/walk_push_map.json``) sets the
+    touchdown angle, the energy goal and the landing's brake in the LQR's place (False:
+    the LQR and the brake above). It starts where that excess is over ``push_map_gate``
+    (J): the unpushed walks' largest excess is 6.1 J (``biped_stairs`` seed 4, a landing
+    after the steps down, which the brake above takes), a 10 N s push's 6-13 J within
+    two VLOs, a 20 N s push's 6-28 J (120 probed pushes).
     """
 
     energy: float = 820.0
@@ -164,6 +172,8 @@ class WalkGait:
     push_gate: float = 6.0
     push_brake_work: float = 650.0
     push_brake_max: float = 0.05
+    push_map: bool = True
+    push_map_gate: float = 9.0
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
@@ -189,6 +199,7 @@ class WalkGait:
         check_real("push_gate", self.push_gate, lo=0.0, hi=1000.0)
         check_real("push_brake_work", self.push_brake_work, lo=1.0, hi=1e5)
         check_real("push_brake_max", self.push_brake_max, lo=0.0, hi=0.1)
+        check_real("push_map_gate", self.push_map_gate, lo=0.0, hi=1000.0)
         for name in ("hip_kp", "hip_kd", "knee_kp", "knee_kd", "pitch_kp", "pitch_kd",
                      "thrust_bias", "thrust_gain", "thrust_max", "load"):  # fmt: skip
             check_real(name, getattr(self, name), lo=0.0, hi=1e5)

@@ -34,6 +34,8 @@ touchdown brake that sheds the energy (:mod:`controllers.walker.params`, "Pushes
 Over 66-76 deg and brakes of 0-10 cm, where that first stride ends with y within 5 mm
 (72 deg, 3-10 cm) beta is still 0.15-0.35 rad high: the beta swing, not the energy, is
 what keeps a push's recovery past 4 strides.
+After a push :mod:`controllers.walker.push_map` plans in this stabiliser's place, on a map
+identified from pushed walks with the brake as a third input.
 
 Units: m, rad, J.
 """

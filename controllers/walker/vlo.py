@@ -16,7 +16,10 @@ For the gait the biped's own return map was identified for (the default walk at
 1.1 m/s), :attr:`VloPlanner.stabiliser` replaces that plan: an LQR gain on the map
 (:mod:`controllers.walker.stabiliser`) sets both the touchdown angle and the energy the
 push-off thrust aims at (:attr:`VloPlanner.energy_goal`; the gait's ``energy``
-otherwise). The template's predictions are still recorded.
+otherwise). The template's predictions are still recorded. After a push
+(:mod:`controllers.walker.push_map`) :attr:`VloPlanner.push` plans in the stabiliser's
+place until the state is back near the fixed point, the landing's brake included
+(:meth:`VloPlanner.landing_brake`).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 
 from controllers.deadbeat.walking import two_step, walking_target
 from controllers.walker.params import WalkGait
+from controllers.walker.push_map import stored_push_planner
 from controllers.walker.stabiliser import stored_stabiliser
 from leg_sim.templates.walker import WalkerParams, stride_map
 
@@ -84,6 +88,14 @@ class VloPlanner:
         #: ``command(y, beta, energy) -> (alpha, energy_goal)``); None: the template's.
         #: The stored map's where it was identified for this gait.
         self.stabiliser = stored_stabiliser(gait)
+        #: The planner on the map identified from pushed walks that plans the VLOs after a
+        #: push in the stabiliser's place (:mod:`controllers.walker.push_map`); None: none.
+        self.push = None
+        if self.stabiliser is not None and gait.push_map:
+            self.push = stored_push_planner(self.stabiliser.rmap.fixed_point)
+        #: The coming landing's brake (m) the push planner set at the last VLO (None: it
+        #: did not plan that VLO).
+        self.planned_brake: float | None = None
         #: The measured energy (J) the rear leg's push-off thrust aims at this stride.
         self.energy_goal = gait.energy
 
@@ -129,7 +141,10 @@ class VloPlanner:
         stabiliser is on (a step whose foothold is steered onto a tread: the map was
         identified on open ground, and its feedback fights the steering's turn);
         ``shed`` (J): what the coming landing's brake will take, which the stabiliser
-        plans as gone (the map was identified without a brake)."""
+        plans as gone (the map was identified without a brake). Where ``shed`` is over
+        the gait's ``push_map_gate`` (a push) the push planner (:attr:`push`) plans
+        this VLO and the ones after it until the state is back near the fixed point,
+        its brake included (:meth:`landing_brake`)."""
         beta = math.atan2(vz, vx)
         energy = self.energy(y, vx, vz)
         fitted = energy + self.gait.energy_offset
@@ -137,8 +152,14 @@ class VloPlanner:
         alpha0 = self.gait.alpha0
         alpha = alpha0
         self.energy_goal = self.gait.energy
+        self.planned_brake = None
+        state = (y, beta, energy)
         if self.gait.deadbeat and stabilise and self.stabiliser is not None:
-            alpha, self.energy_goal = self.stabiliser.command(y, beta, energy - shed)
+            pushed = shed > self.gait.push_map_gate
+            if self.push is not None and self.push.engage(pushed, state):
+                alpha, self.energy_goal, self.planned_brake = self.push.command(state).tolist()
+            else:
+                alpha, self.energy_goal = self.stabiliser.command(y, beta, energy - shed)
         elif self.gait.deadbeat and 0.0 < y < self.template.rest_length:
             angles = self._least_miss(fitted, psi)
             if np.all(np.isfinite(angles)):
@@ -147,6 +168,11 @@ class VloPlanner:
         self._pending.append((time, y, beta, energy, alpha, fitted, self.energy_goal,
                               self.gait.residual_gain))  # fmt: skip
         return alpha
+
+    def landing_brake(self, brake: float) -> float:
+        """The coming landing's brake (m): the push planner's where it planned the last
+        VLO, else ``brake`` (the controller's own)."""
+        return brake if self.planned_brake is None else self.planned_brake
 
     def _least_miss(self, energy: float, psi: np.ndarray) -> np.ndarray:
         """The angle pair (rad) whose two template strides from ``psi`` end nearest the

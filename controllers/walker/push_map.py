@@ -1,0 +1,252 @@
+"""Walking push recovery on a VLO map identified from pushed walks.
+
+After a forward push the walk's VLO state leaves the region the linear return map
+(:mod:`controllers.walker.stabiliser`) was identified in: at the first VLO after a 20 N s
+push at mid-stance the state is about (y -7 mm, beta +0.24 rad, E +24 J) off the fixed
+point, and there one degree of touchdown angle moves the next VLO by -4 mm and +0.13 rad
+where the linear map says -1.0 mm and 0.0057 rad. A single affine map fitted over the
+states pushes produce does little better: fitted to 423 pushed strides with random inputs
+(an exploration before ``scripts/walk_push_map.py``) it left 6.4 mm and 0.11 rad of the
+next VLO of held-out pushed walks unexplained (the band a recovery is counted
+in is 1.3 mm and 0.03 rad). The map is that nonlinear, so this module keeps the pushed
+strides themselves and fits the map locally at each state (locally weighted least
+squares, Cleveland & Devlin, J. Am. Stat. Assoc. 83, 1988): :class:`PushMap`.
+
+The map: x_n+1 = f(x_n, u_n), with
+
+* x = (y m, beta rad, E J) at a VLO, as the stabiliser's (sensed: the hip's height over
+  the stance sole, the velocity angle, the template energy);
+* u = (alpha rad, E_goal J, brake m): the coming touchdown angle, the push-off's energy
+  goal and the coming landing's brake (its nut extended at touchdown and taken back
+  under the load: :mod:`controllers.walker.climb`, "The brake"), the third input a push
+  needs (it sheds 4-6 J and moves y by about -7 mm per cm).
+
+At a state x the strides are weighted by exp(-|S^-1 (x_i - x)|^2 / 2 h^2) (S:
+:data:`STATE_SCALE`, h: the map's ``bandwidth``) and an affine map in (x, u) is fitted
+about their weighted mean input: its constant and input Jacobian give the next VLO for
+inputs near the ones the strides there had (:meth:`PushMap.local`).
+
+:class:`PushPlanner` answers a push on that map: from the VLO whose energy first crosses
+the push gate (the controller's, :meth:`WalkController._push_brake`) until the state is
+back within :data:`HANDBACK` of the fixed point (or :data:`MAX_STRIDES` VLOs later), each
+VLO's inputs are the first of a two-step deadbeat's (the seed of the walker template's,
+:mod:`controllers.deadbeat.walking`, here on the identified map): the two strides'
+inputs whose VLO two strides ahead misses the fixed point least (in units of the
+recovery band, :data:`MISS_SCALE`; the next VLO's miss weighted by :data:`NEXT_WEIGHT`),
+the map fitted at the state and at the next VLO it predicts, plus :data:`INPUT_COST`
+times the inputs' change in units of :data:`INPUT_SCALE`, each stride's held within
+:data:`TRUST` of the inputs the strides near its state had (the map is only known
+there) and within the inputs' limits. A one-step plan (the next VLO alone) traded the
+energy for beta through the push-off stride after stride (8 of 8 pushes back within
+4-8 strides, against 3-6 with two steps). The return map's LQR plans every other VLO,
+so an unpushed walk is bit for bit the one without this module.
+
+``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
+walks under this planner with random inputs) into ``models/walk_push_map.json``.
+
+Units: m, rad, J.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from leg_sim.physics import MODELS_DIR
+
+#: The stored push map of the default walking gait.
+PUSH_MAP_PATH = MODELS_DIR / "walk_push_map.json"
+STATE = ("y", "beta", "energy")
+INPUTS = ("alpha", "energy_goal", "brake")
+#: The units (m, rad, J) state distances are measured in, and the inputs' (rad, J, m).
+STATE_SCALE = np.array([0.01, 0.1, 10.0])
+INPUT_SCALE = np.array([0.02, 10.0, 0.02])
+#: The planner's unit of a VLO's miss (m, rad, J): the recovery band's y and beta
+#: (``leg_sim.commands.walk_summary.RECOVERY_BAND``) and the energy of its speed, 0.009
+#: m/s at 1.1 m/s in 80 kg (0.8 J; at 3 J the plan let the energy drift 10 J low while
+#: it steered beta).
+MISS_SCALE = np.array([0.0013, 0.03, 0.8])
+#: The weight of the next VLO's miss beside that of the one after it.
+NEXT_WEIGHT = 0.25
+#: The inputs' cost beside the miss's (per :data:`INPUT_SCALE` of change).
+INPUT_COST = 0.1
+#: How far (rad, J, m) a planned input may stray from the mean input of the strides near
+#: the state, and the inputs' own limits about the nominal ones (the brake from 0).
+TRUST = np.array([0.03, 15.0, 0.03])
+LIMITS_LOW = np.array([-0.12, -40.0, 0.0])
+LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
+#: The state (in units of :data:`STATE_SCALE`: 1.3 mm, 0.03 rad, 1 J, the recovery band
+#: and the energy of its speed) within which the planner hands the walk back to the
+#: return map's LQR, and the most VLOs it plans after a push. Handing back at 3 mm,
+#: 0.06 rad and 3 J left the LQR a height drift of about 2 mm for 3 strides (its height
+#: gain is weak).
+HANDBACK = np.array([0.13, 0.3, 0.1])
+MAX_STRIDES = 8
+#: Tikhonov weight of the local fits (keeps a fit with few strides near it well posed).
+RIDGE = 1e-3
+
+
+@dataclass(frozen=True)
+class PushMap:
+    """The pushed strides (``states``, ``inputs``, ``following``: n x 3 each, module
+    doc's x, u and the next x) and the local fit's ``bandwidth`` (in units of
+    :data:`STATE_SCALE`), about the return map's ``fixed_point`` (y m, beta rad, E J)
+    and ``nominal`` inputs (alpha rad, E_goal J, brake m); ``about``: how measured."""
+
+    states: np.ndarray
+    inputs: np.ndarray
+    following: np.ndarray
+    fixed_point: np.ndarray
+    nominal: np.ndarray
+    bandwidth: float
+    about: dict
+
+    def __post_init__(self) -> None:
+        # The strides in the local fit's units, worked out once.
+        scaled = ((self.states - self.fixed_point) / STATE_SCALE,
+                  (self.inputs - self.nominal) / INPUT_SCALE,
+                  (self.following - self.fixed_point) / STATE_SCALE)  # fmt: skip
+        object.__setattr__(self, "_scaled", scaled)
+
+    def local(self, state: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The map fitted at ``state`` (y m, beta rad, E J): (the next VLO's state at the
+        strides' weighted mean input, the state Jacobian (3 x 3), the input Jacobian
+        (3 x 3), that mean input), in the map's units (m, rad, J; rad, J, m)."""
+        x, u, nxt = self._scaled
+        d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
+        w = np.exp(-0.5 * np.sum((x - d) ** 2, axis=1) / self.bandwidth**2)
+        ubar = (w @ u) / w.sum()
+        root = np.sqrt(w)[:, None]
+        design = np.hstack([x - d, u - ubar, np.ones((len(w), 1))]) * root
+        coef = np.linalg.solve(design.T @ design + RIDGE * np.eye(7), design.T @ (nxt * root))
+        following = self.fixed_point + coef[6] * STATE_SCALE
+        state_jacobian = (coef[:3].T * STATE_SCALE[:, None]) / STATE_SCALE[None, :]
+        input_jacobian = (coef[3:6].T * STATE_SCALE[:, None]) / INPUT_SCALE[None, :]
+        return following, state_jacobian, input_jacobian, self.nominal + ubar * INPUT_SCALE
+
+    def next_vlo(self, state: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """The next VLO's (y m, beta rad, E J) from ``state`` under ``inputs``."""
+        following, _, jacobian, ubar = self.local(state)
+        return following + jacobian @ (np.asarray(inputs, float) - ubar)
+
+    def to_json(self) -> dict:
+        """The map as plain JSON values."""
+        return {
+            "state": list(STATE),
+            "inputs": list(INPUTS),
+            "fixed_point": self.fixed_point.tolist(),
+            "nominal": self.nominal.tolist(),
+            "bandwidth": self.bandwidth,
+            "about": self.about,
+            "strides": np.hstack([self.states, self.inputs, self.following]).tolist(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> PushMap:
+        """The map of :meth:`to_json`'s values."""
+        if tuple(data["state"]) != STATE or tuple(data["inputs"]) != INPUTS:
+            raise ValueError(f"a push map's state must be {STATE} and its inputs {INPUTS}.")
+        rows = np.array(data["strides"], dtype=float).reshape(-1, 9)
+        return cls(
+            states=rows[:, :3],
+            inputs=rows[:, 3:6],
+            following=rows[:, 6:],
+            fixed_point=np.array(data["fixed_point"], dtype=float),
+            nominal=np.array(data["nominal"], dtype=float),
+            bandwidth=float(data["bandwidth"]),
+            about=dict(data["about"]),
+        )
+
+
+def load_push_map(path: Path = PUSH_MAP_PATH) -> PushMap:
+    """The stored push map (``models/walk_push_map.json``)."""
+    return PushMap.from_json(json.loads(Path(path).read_text()))
+
+
+@lru_cache(maxsize=4)
+def _stored(path: Path) -> PushMap:
+    return load_push_map(path)
+
+
+def stored_push_planner(fixed_point: np.ndarray, path: Path = PUSH_MAP_PATH):
+    """A :class:`PushPlanner` on the stored map where it was identified about
+    ``fixed_point`` (the return map's, within 1e-9 of it); None otherwise."""
+    if not Path(path).is_file():
+        return None
+    pmap = _stored(Path(path))
+    if not np.allclose(pmap.fixed_point, fixed_point, rtol=0.0, atol=1e-9):
+        return None
+    return PushPlanner(pmap)
+
+
+class PushPlanner:
+    """The inputs after a push on ``pmap`` (module doc)."""
+
+    def __init__(self, pmap: PushMap):
+        self.pmap = pmap
+        #: VLOs planned since the push was detected (0: not planning).
+        self.strides = 0
+
+    def engage(self, pushed: bool, state: np.ndarray) -> bool:
+        """Whether this planner plans the VLO at ``state`` (y m, beta rad, E J):
+        ``pushed`` (the push gate crossed) starts it; it goes on until the state is
+        within :data:`HANDBACK` or after :data:`MAX_STRIDES` VLOs."""
+        if self.strides == 0:
+            self.strides = 1 if pushed else 0
+            return pushed
+        miss = np.abs(np.asarray(state, float) - self.pmap.fixed_point) / STATE_SCALE
+        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES:
+            self.strides = 0
+            return False
+        self.strides += 1
+        return True
+
+    def command(self, state: np.ndarray) -> np.ndarray:
+        """(alpha rad, E_goal J, brake m) for the stride from the VLO ``state``: the
+        first of the two strides' inputs that bring the VLO two strides ahead to the
+        fixed point (the one between weighted by :data:`NEXT_WEIGHT`) on the map fitted
+        at ``state`` and at the next VLO it predicts (the one-step plan's)."""
+        pmap, weight = self.pmap, 1.0 / MISS_SCALE
+        first = pmap.local(state)
+        step = self._one_step(first)
+        ahead = first[0] + first[2] @ (step * INPUT_SCALE)
+        second = pmap.local(ahead)
+        # x2 = f1 + A1 (x1 - ahead) + B1 v1 with x1 = f0 + B0 v0: in v = (v0, v1),
+        b0 = first[2] * INPUT_SCALE
+        b1 = second[2] * INPUT_SCALE
+        miss1 = (first[0] - pmap.fixed_point) * weight
+        miss2 = (second[0] + second[1] @ (first[0] - ahead) - pmap.fixed_point) * weight
+        lhs = np.vstack([
+            np.hstack([math.sqrt(NEXT_WEIGHT) * b0 * weight[:, None], np.zeros((3, 3))]),
+            np.hstack([(second[1] @ b0) * weight[:, None], b1 * weight[:, None]]),
+            math.sqrt(INPUT_COST) * np.eye(6),
+        ])  # fmt: skip
+        rhs = np.concatenate([-math.sqrt(NEXT_WEIGHT) * miss1, -miss2, np.zeros(6)])
+        bounds = [self._bounds(first[3]), self._bounds(second[3])]
+        low = np.concatenate([b[0] for b in bounds])
+        high = np.concatenate([b[1] for b in bounds])
+        plan = lsq_linear(lhs, rhs, bounds=(low, high)).x
+        return first[3] + plan[:3] * INPUT_SCALE
+
+    def _one_step(self, fit: tuple[np.ndarray, ...]) -> np.ndarray:
+        """The one-step plan on the local ``fit`` (:meth:`PushMap.local`'s), in units of
+        :data:`INPUT_SCALE` from its mean input: the least-squares cancelling of the next
+        VLO's miss of the fixed point."""
+        weight = 1.0 / MISS_SCALE
+        lhs = np.vstack([fit[2] * INPUT_SCALE * weight[:, None],
+                         math.sqrt(INPUT_COST) * np.eye(3)])  # fmt: skip
+        rhs = np.concatenate([-(fit[0] - self.pmap.fixed_point) * weight, np.zeros(3)])
+        return lsq_linear(lhs, rhs, bounds=self._bounds(fit[3])).x
+
+    def _bounds(self, ubar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The inputs' bounds (units of :data:`INPUT_SCALE` from ``ubar``)."""
+        nominal = self.pmap.nominal
+        low = np.maximum(-TRUST, nominal + LIMITS_LOW - ubar) / INPUT_SCALE
+        high = np.minimum(TRUST, nominal + LIMITS_HIGH - ubar) / INPUT_SCALE
+        return low, high
