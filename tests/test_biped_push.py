@@ -4,15 +4,20 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 
+from controllers.walker.push_map import LIMITS_HIGH, PushPlanner, load_push_map
 from controllers.walker.stabiliser import InputProbe, Stabiliser, load_return_map
 from leg_sim.biped_push import TorsoPush
 from leg_sim.cli import main
 from leg_sim.commands.walk import walk
 from leg_sim.commands.walk_summary import RECOVERY_BAND, SETTLE_REFERENCE, push_summary_of
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 
 def _vlo_rows(run) -> np.ndarray:
@@ -99,9 +104,9 @@ def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
 
 def test_a_20_n_s_push_at_mid_stance_is_walked_off(capsys):
     """``leg-sim walk --push 20 --push-time 5``: the 0.1 s push spans the mid-stance VLO
-    at 5.06 s; the biped walks on and is back within its noise band after 9 strides
-    (measured; 13 without the touchdown brake; the walker template's deadbeat alone: not
-    within the 12 s left)."""
+    at 5.05 s; the biped walks on and is back within its noise band after 5 strides in
+    a 14 s walk (measured; 9 with the LQR and the brake alone, 13 without the brake; the
+    walker template's deadbeat alone: not within the 12 s left)."""
     rc = main(["walk", "--push", "20", "--push-time", "5", "--max-time", "17", "--json"])
     s = json.loads(capsys.readouterr().out)
     assert rc == 0 and s["status"] == "timeout"
@@ -114,14 +119,17 @@ def _energy_after(run, time: float) -> float:
 
 
 def test_a_push_brakes_the_next_landing_and_sheds_its_energy_within_a_stride():
-    """A 20 N s push starting just after a mid-stance VLO (seed 1, 5.053 s): the first
+    """Without the push map: a 20 N s push starting just after a mid-stance VLO (seed 1,
+    5.053 s): the first
     VLO after it, 20-25 J over the gait's, brakes the coming landing, the only landing
     braked; the VLO after that is back within the push gate of the return map's fixed
     point, where the same walk without the brake is still over 10 J above it. Walked
     on to the end either way."""
     push = TorsoPush(20.0, 5.053)
-    braked = walk(None, seed=1, max_time=7.5, push=push)
-    unbraked = walk(None, seed=1, max_time=7.5, push=push, gait_overrides={"push_brake_max": 0.0})
+    lqr = {"push_map": False}  # the return map's LQR and the brake (no push planner)
+    braked = walk(None, seed=1, max_time=7.5, push=push, gait_overrides=lqr)
+    unbraked = walk(None, seed=1, max_time=7.5, push=push,
+                    gait_overrides={**lqr, "push_brake_max": 0.0})  # fmt: skip
     ctl = braked.controller
     fixed = float(ctl.planner.stabiliser.rmap.fixed_point[2])
     first = next(r for r in ctl.planner.records if r.time > push.time)
@@ -137,22 +145,85 @@ def test_a_push_brakes_the_next_landing_and_sheds_its_energy_within_a_stride():
 
 def test_the_push_brake_works_without_the_course_map():
     """``--blind`` on flat ground: every nut offset is 0 but the push's brake, so the
-    pushed walk (``--push 20 --push-time 5``, two landings braked) is the mapped one."""
+    pushed walk (``--push 20 --push-time 5``, its landings braked by the push planner)
+    is the mapped one."""
     push = TorsoPush(20.0, 5.0)
     runs = [walk(None, seed=0, max_time=6.5, push=push, blind=b) for b in (False, True)]
     mapped, blind = (r.controller for r in runs)
-    assert len(mapped.push_brakes) == 2 and blind.push_brakes == mapped.push_brakes
+    assert len(mapped.push_brakes) >= 2 and blind.push_brakes == mapped.push_brakes
     assert [r.energy for r in blind.planner.records] == [r.energy for r in mapped.planner.records]
 
 
 def test_20_n_s_pushes_recover_faster_with_the_brake_on_two_seeds():
     """A 20 N s push from 5.053 s, within 2 ms of the mid-stance VLO (the script's push
-    time: 5.053 s on seed 0, 5.055 s on seed 2): back within the band in at most 12
+    time: 5.053 s on seed 0, 5.055 s on seed 2), the LQR and the brake without the push
+    map: back within the band in at most 12
     strides with the brake (measured 12 on both), where all six seeds of
     ``scripts/walk_push_recovery.py`` took 13 without it."""
     for seed in (0, 2):
         push = TorsoPush(20.0, 5.053)
-        run = walk(None, seed=seed, max_time=push.time + 12.0, push=push)
+        run = walk(None, seed=seed, max_time=push.time + 12.0, push=push,
+                   gait_overrides={"push_map": False})  # fmt: skip
         assert run.summary["status"] == "timeout"
         strides = run.summary["push"]["recovery_strides"]
         assert strides is not None and strides <= 12, (seed, strides)
+
+
+def _push_map_script():
+    spec = importlib.util.spec_from_file_location("walk_push_map", SCRIPTS / "walk_push_map.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_an_unpushed_walk_is_bit_for_bit_the_one_without_the_push_map():
+    """The push planner starts only at the push gate, which the gait's own noise never
+    crosses: an unpushed walk's every VLO and input is the one walked without it."""
+    on, off = (walk(None, seed=4, max_time=10.0, gait_overrides={"push_map": m})
+               for m in (True, False))  # fmt: skip
+    assert isinstance(on.controller.planner.push, PushPlanner)
+    assert off.controller.planner.push is None
+    rows = [[(r.time, r.y, r.beta, r.energy, r.alpha, r.energy_goal)
+             for r in run.controller.planner.records] for run in (on, off)]  # fmt: skip
+    assert len(rows[0]) > 15 and rows[0] == rows[1]
+    assert on.controller.push_brakes == off.controller.push_brakes == []
+
+
+def test_the_push_planner_starts_at_the_gate_and_hands_back_near_the_fixed_point():
+    pmap = load_push_map()
+    planner, fixed = PushPlanner(pmap), pmap.fixed_point
+    pushed = fixed + [-0.008, 0.24, 24.0]
+    assert not planner.engage(False, pushed) and planner.strides == 0
+    assert planner.engage(True, pushed) and planner.strides == 1
+    alpha, goal, brake = planner.command(pushed)
+    assert abs(alpha - pmap.nominal[0]) <= LIMITS_HIGH[0] and 0.0 <= brake <= LIMITS_HIGH[2]
+    assert brake > 0.02  # a push's 24 J is braked off
+    assert planner.engage(False, fixed + [0.005, 0.1, 2.0]) and planner.strides == 2
+    assert not planner.engage(False, fixed) and planner.strides == 0
+
+
+def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map():
+    """A pushed walk none of the map's strides came from (noise seed 23, 20 N s at
+    4.8 s), its inputs drawn about the push planner's as in the identification: the
+    push map's next-VLO prediction misses by under half the linear return map's in y
+    and beta (measured 1.7 mm and 0.033 rad against 4.3 mm and 0.19 rad, 6 strides)."""
+    script = _push_map_script()
+    rows, status = script.pushed_walk((23, 4.8, 20.0, 424242, (0.01, 5.0, 0.012),
+                                       load_push_map()))  # fmt: skip
+    assert status == "timeout" and len(rows) >= 5
+    ours, linear = script.prediction_rms(load_push_map(), rows), script.linear_rms(rows)
+    assert np.all(ours[:2] < 0.5 * linear[:2]), (ours, linear)
+
+
+def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
+    """``scripts/walk_push_recovery.py``'s pushes (from the mid-stance VLO nearest 5 s:
+    5.053 s on seed 0, 5.055 s on seed 2; 12 s of walking after): 20 N s back within
+    the band after 5 strides and 10 N s after 3 on both (measured; all six seeds of the
+    script: 5 and 3-4, against 11-12 and 7-8 with the LQR and the brake alone)."""
+    for seed, when in ((0, 5.053), (2, 5.055)):
+        for impulse, most in ((20.0, 5), (10.0, 4)):
+            push = TorsoPush(impulse, when)
+            run = walk(None, seed=seed, max_time=when + 12.0, push=push)
+            assert run.summary["status"] == "timeout"
+            strides = run.summary["push"]["recovery_strides"]
+            assert strides is not None and strides <= most, (seed, impulse, strides)

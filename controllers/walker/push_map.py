@@ -42,7 +42,11 @@ energy for beta through the push-off stride after stride (8 of 8 pushes back wit
 so an unpushed walk is bit for bit the one without this module.
 
 ``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
-walks under this planner with random inputs) into ``models/walk_push_map.json``.
+walks under this planner with random inputs) into ``models/walk_push_map.json``: 1506
+strides of 240 pushes (10-25 N s); on 185 strides of 30 held-out pushed walks (noise
+seeds 10-19) it predicts the next VLO within 1.4 mm, 0.025 rad and 1.1 J rms at its
+bandwidth of 0.5 (their spread: 3.9 mm, 0.084 rad, 2.9 J), where the linear return map
+misses by 4.1 mm, 0.155 rad and 8.4 J.
 
 Units: m, rad, J.
 """
