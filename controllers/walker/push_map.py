@@ -37,9 +37,10 @@ the map fitted at the state and at the next VLO it predicts, plus :data:`INPUT_C
 times the inputs' change in units of :data:`INPUT_SCALE`, each stride's held within
 :data:`TRUST` of the inputs the strides near its state had (the map is only known
 there) and within the inputs' limits. A one-step plan (the next VLO alone) traded the
-energy for beta through the push-off stride after stride (8 of 8 pushes back within
-4-8 strides, against 3-6 with two steps). The return map's LQR plans every other VLO,
-so an unpushed walk is bit for bit the one without this module.
+energy for beta through the push-off stride after stride (on an earlier map, 8 pushes of
+20 N s at 4.9-5.3 s: back within 4-8 strides, against 3-6 with two steps). The return
+map's LQR plans every other VLO, so an unpushed walk is bit for bit the one without
+this module.
 
 ``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
 walks under this planner with random inputs) into ``models/walk_push_map.json``: 1506
