@@ -164,3 +164,25 @@ def leg_params(physics_or_model) -> LegParams:
         gravity=float(np.linalg.norm(m.opt.gravity)),
         timestep=float(m.opt.timestep),
     )
+
+
+def shank_radius(physics_or_model) -> float:
+    """The widest radius (m) of the jointed leg's colliding capsules and cylinders between
+    the knee and the sole (the shank and the lower piston; the sole's sphere excluded), from
+    a compiled model (an ``mjcf.Physics`` or ``MjModel``): how close the straight leg's
+    axis may pass a nosing. 0 when the leg has no such geom."""
+    m = raw_model(physics_or_model)
+    ix = getattr(physics_or_model, "leg_index", None)
+    if ix is None:
+        ix = LegIndex.of(m)
+    bodies = (ix.body["shank"], ix.body["foot"])
+    shapes = (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER))
+    radii = [
+        float(m.geom_size[g, 0])
+        for g in range(m.ngeom)
+        if int(m.geom_bodyid[g]) in bodies
+        and g != ix.foot_geom
+        and int(m.geom_type[g]) in shapes
+        and (m.geom_contype[g] | m.geom_conaffinity[g])
+    ]
+    return max(radii, default=0.0)
