@@ -183,3 +183,22 @@ def foothold_ok(
             if max(sides[j, 0], sides[j, 1]) > ground + RISER_TOLERANCE:
                 return False
     return True
+
+
+@njit(cache=True)
+def sweep_clearance(fx, ground, ahead, length, edges, sides, foot_radius, shank_radius):
+    """Clearance (m) of the stance leg from the nosing of a riser up just ahead of the
+    foothold ``fx`` on ``ground`` (m), inf without one: the straight leg of ``length`` (m)
+    leaving the ground with the hip ``ahead`` (m) of the foot, its axis through the sole's
+    centre (``foot_radius`` above the tread), its surface ``shank_radius`` (m) off the
+    axis. The leg leans further forward all through the stance, so the liftoff lean is
+    the sweep's furthest; a fast stance from a foothold just before a riser brings the
+    shank (the lower spring compressed, down at the nosing's height) onto that nosing."""
+    j = bisect_left(edges, fx)
+    if j >= edges.size:
+        return math.inf
+    nose = max(sides[j, 0], sides[j, 1]) - ground - foot_radius  # above the sole's centre
+    if not (nose > 0.0 and length > 0.0 and abs(ahead) < length):
+        return math.inf
+    s_lean = ahead / length
+    return (edges[j] - fx) * math.sqrt(1.0 - s_lean * s_lean) - nose * s_lean - shank_radius

@@ -60,3 +60,14 @@ STALL_SPEED = 0.1
 MARGIN_SDS = 3.0
 MARGIN_SLACK = 0.01
 PREFERRED_WEIGHT = 40.0
+#: A stairs foothold whose stance, as the template predicts it, sweeps the straight leg
+#: onto the nosing of the riser up ahead is no candidate (nor a fallback's landing), and
+#: one whose sweep passes within SWEEP_SDS sd of the foothold of that nosing scores
+#: PREFERRED_WEIGHT per m closer (:func:`controllers.stairs.map_queries.sweep_clearance`):
+#: a foot landing that much nearer the riser would meet the nosing with its shank. The
+#: noise row's shank hits were footholds 5-7 cm before a riser up with a fast stance,
+#: planned 0.3-1.4 cm clear and landing 1-1.7 cm nearer (the leg leaning 11-15 deg
+#: forward as the compressed lower spring brings the shank down to the nosing's height).
+#: A hard margin of SWEEP_SDS sd instead left climbs too few footholds (on the noise
+#: row's first 91 trials it fixed 1 and broke 3 trials that completed without it).
+SWEEP_SDS = 3.0

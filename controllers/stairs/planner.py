@@ -29,6 +29,7 @@ from controllers.stairs.params import (
     SAFE_ALPHA_MAX,
     SAFE_SPEED_MISS,
     STAIR_REACH,
+    SWEEP_SDS,
 )
 from controllers.stairs.records import HopRecord
 from controllers.stairs.stairs_search import StairsSearch
@@ -80,10 +81,12 @@ class FootholdPlanner:
 
     def set_foothold_sd(self, sd: float) -> None:
         """The sd (m) of where a planned foot lands, from the state estimate's noise: the
-        plans from now on prefer :meth:`preferred_margin` off the stair edges."""
+        plans from now on prefer :meth:`preferred_margin` off the stair edges and stance
+        sweeps :data:`SWEEP_SDS` sd clear of the nosing ahead."""
         self.foothold_sd = float(sd) if math.isfinite(sd) and sd > 0.0 else 0.0
         if self.stairs is not None:
             self.stairs.set_preferred_margin(self.preferred_margin())
+            self.stairs.set_sweep_margin(SWEEP_SDS * self.foothold_sd)
 
     def reset(self, terrain) -> None:
         """Start a run on the course map ``terrain(x)`` (m; None: blind)."""
@@ -166,6 +169,17 @@ class FootholdPlanner:
             apex = (apex[0], apex[1], self._liftoff_vx)
         return self.stairs.foothold_ok(fx, alpha, ground, apex)
 
+    def _sweep_ok(self, fx: float, ground: float, step) -> bool:
+        """Does the template's ``step`` (an ``ApexResult``) from the foothold ``fx`` on
+        ``ground`` (m, absolute) keep the stance leg off the nosing of the riser ahead, the
+        foot landing as planned? (:meth:`StairsSearch.sweep_clearance`; the stairs search
+        checks its own candidates in its kernel. The fallbacks keep no sweep margin: one
+        of 3 sd of the foothold refused moved footholds and hops in place the noise row's
+        climbs needed, and broke 2 of its first 82 trials that completed without it.)"""
+        if self.stairs is None:
+            return True
+        return self.stairs.sweep_clearance(fx, ground, step) >= 0.0
+
     def _deadbeat_plan(self, x, y, v, time, base, stride) -> HopRecord:
         """The running deadbeat's plan (module doc)."""
         g, tm = self.gains, self.terrain_map
@@ -192,6 +206,8 @@ class FootholdPlanner:
             fx = x + res.foot_x
             h = tm.height(fx) - base if tm is not None else 0.0
             unsafe = not self._foothold_ok(fx, res.alpha, base + h, (x, y + base, v))
+            step = template_step(self.template, y, v, res.alpha, h, res.energy_input)
+            unsafe = unsafe or not self._sweep_ok(fx, base + h, step)
         rec = self._record(x, y, v, time, base, base + h, yt, vt, res.alpha, res.energy_input)
         rec.predicted_apex, rec.predicted_speed = (
             float(res.predicted_apex),
@@ -301,9 +317,11 @@ class FootholdPlanner:
                     ground = float(t(fx))
                     if not self._foothold_ok(fx, a, ground, (x, y + base, v)):
                         continue
+                    sol = self.energy.energy_for_apex(y, v, a, ground - base, target)
+                    if sol is not None and not self._sweep_ok(fx, ground, sol[1]):
+                        continue  # the stance would sweep the shank onto the nosing ahead
                     if nearest[0] is None:
                         nearest = (a, fx)
-                    sol = self.energy.energy_for_apex(y, v, a, ground - base, target)
                     if sol is not None and sol[1].speed >= 0.0:
                         err = abs(sol[1].speed - speed)
                         if err < best_err:

@@ -24,7 +24,15 @@ from numba import njit
 from controllers.stairs import energy as en
 from controllers.stairs import map_queries as mq
 from controllers.stairs.kernels import alpha_for_foot, energy_secant_from_bottom
-from leg_sim.templates.slip import R_BOTTOM_LENGTH, R_SPEED, RESULT_FIELDS, apex_map_bottom
+from leg_sim.templates.slip import (
+    R_BOTTOM_LENGTH,
+    R_FOOT_X,
+    R_LIFTOFF_X,
+    R_REST_LENGTH_CHANGE,
+    R_SPEED,
+    RESULT_FIELDS,
+    apex_map_bottom,
+)
 
 #: Status of :func:`stair_search`: all candidates found.
 DONE = 0
@@ -49,6 +57,9 @@ SEARCH_PARAMS = (
     "approach_reserve",
     "preferred_margin",
     "preferred_weight",
+    "foot_radius",
+    "shank_radius",
+    "sweep_margin",
 )
 (
     P_TARGET_APEX,
@@ -62,6 +73,9 @@ SEARCH_PARAMS = (
     P_APPROACH_RESERVE,
     P_PREFERRED_MARGIN,
     P_PREFERRED_WEIGHT,
+    P_FOOT_RADIUS,
+    P_SHANK_RADIUS,
+    P_SWEEP_MARGIN,
 ) = range(len(en.ENERGY_PARAMS), len(en.ENERGY_PARAMS) + len(SEARCH_PARAMS))
 #: Spacing (m) of the height samples ahead of the apex that find the level treads, and
 #: the first one's distance ahead (m).
@@ -231,12 +245,15 @@ def tread_samples(x, p, t_table, step_index, steps, known_x, known_h):
 
 
 @njit(cache=True, inline="always")
-def _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, row):
+def _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, row, edges, sides):
     """Score the apex targets ``opts`` (m over the nominal apex plus the rise, in ``q``) of
     the foothold ``xf`` on level ``lvl`` (m) reached at angle ``a`` (rad), ``dist`` (m) off
     the nearest edge, adding a row to ``buf`` per candidate the thrust can power. ``q``:
     (x, y, v, base, energy share, target speed, fit height, fit speed, rise); ``st``: the
-    counts (rows, kept scores) and the bound (float array, updated); returns ``buf``."""
+    counts (rows, kept scores) and the bound (float array, updated); ``edges``/``sides``:
+    the stair edges (a step whose stance sweeps the leg onto the nosing ahead,
+    :func:`map_queries.sweep_clearance`, is no candidate; one within the sweep margin
+    scores ``preferred_weight`` per m inside it); returns ``buf``."""
     y, v, base, share, vt = q[1], q[2], q[3], q[4], q[5]
     fit_height, fit_speed, rise = q[6], q[7], q[8]
     ta = p[P_TARGET_APEX]
@@ -267,7 +284,15 @@ def _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, r
         need, lim = en.stance_need(y, v, a, h, e, r[R_BOTTOM_LENGTH], p)
         if abs(need) > share * lim:
             continue
+        sweep = mq.sweep_clearance(
+            xf, lvl, r[R_LIFTOFF_X] - r[R_FOOT_X], p[en.P_LEG_L0] + r[R_REST_LENGTH_CHANGE],
+            edges, sides, p[P_FOOT_RADIUS], p[P_SHANK_RADIUS],
+        )  # fmt: skip
+        if sweep < 0.0:
+            continue  # the shank meets the nosing even on the foothold as planned
         score = _score(r[R_SPEED], fit_speed, vt, v, edge_term, need, lim, yt, ta)
+        # A foot landing the sweep margin nearer the riser would meet its nosing.
+        score += p[P_PREFERRED_WEIGHT] * max(0.0, p[P_SWEEP_MARGIN] - sweep)
         if math.isnan(score):
             continue  # a template step without a speed is no candidate
         if bounded:
@@ -311,8 +336,7 @@ def stair_search(x, y, v, base, fine, energy_share, bounded, bound, keep, vt, fi
     st = np.array([0.0, 0.0, bound])  # rows, kept scores, bound
     kept = np.empty(max(keep, 1))
     flat = np.zeros(1)
-    missing = hs[:0]  # grown when a point only the map knows is met
-    n_missing = 0
+    missing, n_missing = hs[:0], 0  # grown when a point only the map knows is met
     step = FINE_STEP if fine else COARSE_STEP
     last = xs.size - 1
     a_i = 0
@@ -362,7 +386,8 @@ def stair_search(x, y, v, base, fine, energy_share, bounded, bound, keep, vt, fi
             ):  # fmt: skip
                 continue
             q[8] = rise
-            buf = _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf, row)
+            buf = _foothold_rows(xf, lvl, a, dist, q, p, opts, bounded, keep, kept, st, buf,
+                                 row, edges, sides)  # fmt: skip
     if n_missing:
         return NEEDS_MAP, buf[:0], bound, missing[:n_missing]
     return DONE, buf[: int(st[0])], st[2], missing[:0]

@@ -7,6 +7,7 @@ and stance energy model. Units: m, m/s, rad, J.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -36,6 +37,19 @@ from leg_sim.templates.slip import (
     ApexResult,
     apex_result,
 )
+
+
+@functools.lru_cache(maxsize=1)
+def design_shank_radius() -> float:
+    """The leg design's shank radius (m, :func:`leg_sim.leg_params.shank_radius` of
+    ``models/leg.xml``): ``LegParams`` carries no collision geometry (its fields are the
+    stance calibration's fingerprint), so the sweep check reads the design's file once."""
+    import mujoco
+
+    from leg_sim.leg_params import shank_radius
+    from leg_sim.physics import LEG_XML
+
+    return shank_radius(mujoco.MjModel.from_xml_path(str(LEG_XML)))
 
 
 class StairFoothold(NamedTuple):
@@ -79,6 +93,9 @@ class StairsSearch:
             approach_reserve=APPROACH_RESERVE,
             preferred_margin=g.nosing_margin,
             preferred_weight=PREFERRED_WEIGHT,
+            foot_radius=leg.foot_radius,
+            shank_radius=design_shank_radius(),
+            sweep_margin=0.0,
         )
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
         self.opts_down = np.array(STAIR_APEX_DOWN, dtype=float)
@@ -87,6 +104,15 @@ class StairsSearch:
         """Prefer footholds ``margin`` (m) off the stair edges from now on (the score's
         :func:`controllers.stairs.search.edge_cost`; the nosing margin stays the gains')."""
         self.params[ss.P_PREFERRED_MARGIN] = float(margin)
+
+    def set_sweep_margin(self, margin: float) -> None:
+        """Keep stance sweeps ``margin`` (m) clear of the nosing ahead from now on
+        (:meth:`sweep_clearance`)."""
+        self.params[ss.P_SWEEP_MARGIN] = float(margin)
+
+    def sweep_margin(self) -> float:
+        """The clearance (m) a stance sweep keeps from the nosing ahead."""
+        return float(self.params[ss.P_SWEEP_MARGIN])
 
     def target_speed(self, x: float) -> float:
         """Target apex speed (m/s) at ``x``: the user's, or less on and before stairs, so a
@@ -124,6 +150,17 @@ class StairsSearch:
             float(fx), float(alpha), float(ground), float(apex[0]), float(apex[1]),
             float(apex[2]), tm.edges, tm.sides, g.nosing_margin, g.leg_clearance,
             float(self.leg.l0), float(self.leg.gravity),
+        )  # fmt: skip
+
+    def sweep_clearance(self, fx: float, ground: float, step) -> float:
+        """Clearance (m) of the stance leg from the nosing of the riser up ahead of the
+        foothold ``fx`` on ``ground`` (m, absolute) as the template's ``step`` (an
+        ``ApexResult``) leaves the ground (:func:`map_queries.sweep_clearance`)."""
+        tm, leg = self.terrain_map, self.leg
+        return mq.sweep_clearance(
+            float(fx), float(ground), float(step.liftoff_x - step.foot_x),
+            float(leg.l0 + step.rest_length_change), tm.edges, tm.sides,
+            float(leg.foot_radius), float(self.params[ss.P_SHANK_RADIUS]),
         )  # fmt: skip
 
     def candidates(
