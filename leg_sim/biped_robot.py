@@ -186,7 +186,7 @@ def biped_spec_of(index: BipedIndex, m: mujoco.MjModel, d: mujoco.MjData) -> Rob
         + tuple(s[f"{j}_vel"] for j in legs)
         + (pos, pos + 2, vel, vel + 2, s["root_pitch_pos"], s["root_pitch_vel"])
         + tuple(s[f"{side}_foot_touch"] for side in SIDES),
-        noise=leg_noise + ("rate",) * 8 + ("length",) * 2 + ("rate",) * 2
+        noise=leg_noise + ("rate",) * 8 + ("body_length",) * 2 + ("body_rate",) * 2
         + ("angle", "rate", "force", "force"),
         scalars=(("left_force", 22), ("right_force", 23)),
         build=_observation,

@@ -233,8 +233,8 @@ def leg_spec(index: LegIndex, m: mujoco.MjModel, d: mujoco.MjData) -> RobotSpec:
         + _screw_encoder(index),
         noise=("angle", "length", "angle", "length")
         + ("rate",) * 4
-        + ("length",) * 2
-        + ("rate",) * 2
+        + ("body_length",) * 2
+        + ("body_rate",) * 2
         + ("force", "length", "rate"),
         scalars=(("foot_force", 12),),
         build=leg_observation,

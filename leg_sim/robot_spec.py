@@ -32,8 +32,14 @@ import numpy as np
 #: ``accel``/``gyro`` (IMU readings) take the rollout's ``sensor_model`` instead;
 #: ``velocity`` entries are not shown: the IMU's sensing stage differentiates them;
 #: ``pitch`` (the true torso pitch, no noise) is not shown either: the stage turns a
-#: pitching torso's accelerometer into the torso's frame with it.
-NOISE_CLASSES = ("angle", "length", "rate", "force", "accel", "gyro", "velocity", "pitch")
+#: pitching torso's accelerometer into the torso's frame with it. ``body_length`` /
+#: ``body_rate``: the truth-plus-noise body state (torso position / velocity), apart from
+#: the joint encoders' ``length``/``rate`` so that a state-estimate error can be studied
+#: without degrading the encoders (``RolloutConfig.noise_body_length``/``_rate``).
+NOISE_CLASSES = (
+    "angle", "length", "rate", "force", "accel", "gyro", "velocity", "pitch",
+    "body_length", "body_rate",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)

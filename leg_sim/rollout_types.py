@@ -78,7 +78,9 @@ class RolloutConfig:
     ``interrupt_force`` (N): foot force at which a contact interrupt calls the
     controller early (0 disables the interrupt); ``seed`` for sensor noise;
     ``noise_angle`` (rad), ``noise_length`` (m), ``noise_rate`` (rad/s or m/s),
-    ``noise_force`` (N): standard deviations of the sensor noise;
+    ``noise_force`` (N): standard deviations of the sensor noise; ``noise_body_length``
+    (m) and ``noise_body_rate`` (m/s): those of the truth-plus-noise body state (torso
+    position and velocity; None: ``noise_length`` / ``noise_rate``, as for the encoders);
     ``fall_height`` (m): the hip below this height above the ground ends the run
     as "fell"; ``riser_normal``: the foot touching a face whose normal has
     |n_x| above this is a riser/nosing hit; ``touch_threshold`` (N) for the
@@ -98,6 +100,8 @@ class RolloutConfig:
     noise_length: float = 0.0
     noise_rate: float = 0.0
     noise_force: float = 0.0
+    noise_body_length: float | None = None
+    noise_body_rate: float | None = None
     fall_height: float = 0.5
     riser_normal: float = 0.8
     touch_threshold: float = 1.0
@@ -118,6 +122,9 @@ class RolloutConfig:
         check_int("seed", self.seed, lo=0, hi=2**63 - 1)
         for f in ("noise_angle", "noise_length", "noise_rate", "noise_force"):
             check_real(f, getattr(self, f), lo=0.0, hi=1e3)
+        for f in ("noise_body_length", "noise_body_rate"):
+            if getattr(self, f) is not None:
+                check_real(f, getattr(self, f), lo=0.0, hi=1e3)
         check_positive("fall_height", self.fall_height)
         check_real("riser_normal", self.riser_normal, lo=0.0, hi=1.0, lo_open=True)
         check_real("touch_threshold", self.touch_threshold, lo=0.0, hi=1e5)
@@ -128,12 +135,15 @@ class RolloutConfig:
 
     def white_noise(self) -> dict[str, float]:
         """Per-sample white-noise sd of each sensor class: angles (rad), lengths (m),
-        rates (rad/s, m/s), forces (N)."""
+        rates (rad/s, m/s), forces (N); the body state's position (m) and velocity (m/s)."""
+        body_length, body_rate = self.noise_body_length, self.noise_body_rate
         return {
             "angle": self.noise_angle,
             "length": self.noise_length,
             "rate": self.noise_rate,
             "force": self.noise_force,
+            "body_length": self.noise_length if body_length is None else body_length,
+            "body_rate": self.noise_rate if body_rate is None else body_rate,
         }
 
 

@@ -16,10 +16,12 @@ Studies (each ``--trials`` seeded trials; success = the hop run's status "comple
 * ``rough``: 8 m of rough ground (amplitude up to 5 cm, wavelength 0.3-1.0 m) between flats.
 * ``noise``: the stairs courses again with the body state estimate (position sd ``sigma_x``
   m, velocity sd ``sigma_v`` m/s, from which the controller estimates its apex) at each
-  noise level in ``NOISE_LEVELS``.
+  noise level in ``NOISE_LEVELS`` (the same sds on the joint encoders' lengths and rates).
 * ``params``: the stairs courses with the controller's template built from a leg whose
   spring stiffness (k1, k2) or masses (m1, m2, m3, segments) are off by +-10 % (the
   simulated leg is unchanged).
+* ``noise_body`` (only when named): the ``noise`` row with the body state's noise alone
+  (the joint encoders keep their own).
 
 Files in ``--out``: ``trials.jsonl`` (one JSON object per finished trial, appended and
 fsynced as it finishes, so a killed run keeps every finished trial) and ``summary.json``
@@ -40,6 +42,7 @@ import time
 from pathlib import Path
 
 from leg_sim.commands.studies.robustness import (  # noqa: F401  (re-exported for scripts)
+    DEFAULT_STUDIES,
     FAILURE_KEYS,
     NOISE_LEVELS,
     PARAM_ERRORS,
@@ -95,7 +98,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--trials", type=int, default=100, help="trials per study and level")
     ap.add_argument("--seed", type=int, default=0, help="course seed (and sensor-noise seed base)")
-    ap.add_argument("--studies", default=",".join(STUDIES), help="comma-separated subset")
+    ap.add_argument("--studies", default=",".join(DEFAULT_STUDIES),
+                    help=f"comma-separated subset of {', '.join(STUDIES)}")  # fmt: skip
     ap.add_argument("--max-time", type=float, default=None, help="simulated time limit per run, s")
     ap.add_argument(
         "--levels", default=None, help="comma-separated level labels to run (default: all)"

@@ -8,7 +8,10 @@ Rows (each ``--trials`` seeded trials; success = the hop run's status "completed
 * ``rough``: 8 m of rough ground (amplitude up to 5 cm, wavelength 0.3-1.0 m) between flats.
 * ``noise``: the stairs courses again with the body state estimate (position sd ``sigma_x``
   m, velocity sd ``sigma_v`` m/s, from which the controller estimates its apex) at each
-  noise level in :data:`NOISE_LEVELS`.
+  noise level in :data:`NOISE_LEVELS`; the same sds are on the joint encoders' lengths
+  and rates too (the springs' and the screw's travels, every joint's rate).
+* ``noise_body`` (run only when named): as ``noise`` with the body state's noise alone, the
+  joint encoders keeping their own (which parts of the row's noise stop the leg).
 * ``params``: the stairs courses with the controller's template built from a leg whose
   spring stiffness (k1, k2) or masses (m1, m2, m3, segments) are off by +-10 % (the
   simulated leg is unchanged).
@@ -33,7 +36,9 @@ from leg_sim.validation import InputError, check_int, check_real
 
 HELP = "Success rate of the leg over random stairs, rough ground, noise and model errors."
 CHUNK_SIZE = 10
-STUDIES = ("stairs", "rough", "noise", "params")
+STUDIES = ("stairs", "rough", "noise", "params", "noise_body")
+#: The rows run when ``--studies`` is not given.
+DEFAULT_STUDIES = ("stairs", "rough", "noise", "params")
 #: (sigma_x m, sigma_v m/s) of the body state estimate (the apex estimate's inputs).
 NOISE_LEVELS = ((0.002, 0.01), (0.005, 0.03), (0.01, 0.05), (0.02, 0.1))
 #: (stiffness factor, mass factor) of the controller's model of the leg.
@@ -116,8 +121,9 @@ def wrong_template(stiffness: float, mass: float):
 
 def levels(study: str) -> list[tuple[str, dict]]:
     """(label, level) of every level of one row kind."""
-    if study == "noise":
-        return [(f"sx{sx:g}_sv{sv:g}", {"noise": [sx, sv]}) for sx, sv in NOISE_LEVELS]
+    if study in ("noise", "noise_body"):
+        only = {"body_only": True} if study == "noise_body" else {}
+        return [(f"sx{sx:g}_sv{sv:g}", {"noise": [sx, sv], **only}) for sx, sv in NOISE_LEVELS]
     if study == "params":
         return [(f"k{fk:g}_m{fm:g}", {"params": [fk, fm]}) for fk, fm in PARAM_ERRORS]
     return [("known", {})]
@@ -131,7 +137,9 @@ def run_trial(spec: dict, level: dict, seed: int, max_time: float | None) -> dic
     overrides = {}
     if "noise" in level:
         sx, sv = level["noise"]
-        overrides = {"noise_length": sx, "noise_rate": sv}
+        overrides = {"noise_length": sx, "noise_rate": sv}  # the body state follows
+        if level.get("body_only"):
+            overrides = {"noise_body_length": sx, "noise_body_rate": sv}
     ctx = wrong_template(*level["params"]) if "params" in level else contextlib.nullcontext()
     with ROLLOUT_LOCK:
         try:
@@ -207,7 +215,8 @@ def parse_studies(text: str) -> list[str]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=int, default=100, help="trials per row and level")
-    p.add_argument("--studies", default=",".join(STUDIES), help="comma-separated subset")
+    p.add_argument("--studies", default=",".join(DEFAULT_STUDIES),
+                   help=f"comma-separated subset of {', '.join(STUDIES)}")  # fmt: skip
     p.add_argument("--max-time", type=float, default=None, help="simulated time limit per run, s")
 
 
