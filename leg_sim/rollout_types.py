@@ -53,14 +53,13 @@ class JointCommand:
     changes.
     """
 
-    __slots__ = ("force", "target", "velocity", "kp", "kd", "revision")
+    __slots__ = ("force", "target", "velocity", "kp", "kd", "revision", "block")
 
     def __init__(self, n: int = len(ACTUATORS)):
-        self.force = np.zeros(n)
-        self.target = np.zeros(n)
-        self.velocity = np.zeros(n)
-        self.kp = np.zeros(n)
-        self.kd = np.zeros(n)
+        #: The five arrays as the rows of one (5, n) array (force, target, velocity, kp,
+        #: kd), for a compiled controller stage to write in one argument.
+        self.block = np.zeros((5, n))
+        self.force, self.target, self.velocity, self.kp, self.kd = self.block
         self.revision = 0
 
     def changed(self) -> None:

@@ -27,13 +27,15 @@ from __future__ import annotations
 
 import math
 
+from controllers.hopper import stance_kernel as sk
 from controllers.hopper.calibration import AnchorCalibration
 from controllers.hopper.commands import fold_clear, fold_for, set_command
 from controllers.hopper.flight_estimate import FlightEstimate
 from controllers.hopper.gains import PhaseGains
 from controllers.hopper.kinematics import LegKinematics
 from controllers.hopper.learning import learn_from_stance
-from controllers.hopper.screw import RETURN_TIME, ScrewMotion, touchdown_thrust
+from controllers.hopper.screw import RETURN_TIME, ScrewMotion
+from controllers.hopper.stance import StanceThrust, stance_tick_state
 from controllers.hopper.template_fit import (
     ResidualFit,
     StanceLosses,
@@ -55,7 +57,7 @@ from leg_sim.sim import JointCommand
 PHASES = ("I", "IIa", "IIb", "III")
 
 
-class PhaseController:
+class PhaseController(StanceThrust):
     """The jointed leg's hopping controller (see the module doc).
 
     ``leg``: the robot's ``LegParams`` (design data a robot knows about itself);
@@ -94,6 +96,7 @@ class PhaseController:
         self._hip_offset = self.kinematics.hip_offset
         self.phase_log: list[tuple[float, str]] = []
         self.screw = ScrewMotion(leg)  #: the thrust screw's planned nut motion
+        self._tick = stance_tick_state(leg, self._gains)
 
     @property
     def gains(self) -> PhaseGains:
@@ -104,6 +107,7 @@ class PhaseController:
     def gains(self, gains: PhaseGains) -> None:
         self._gains = gains
         self.planner.gains = gains
+        self._set_tick_gains()
 
     # ----------------------------------------------------------------- protocol
     def reset(self, o) -> None:
@@ -122,7 +126,10 @@ class PhaseController:
         self._sampling = False  #: adding CoM samples to it (liftoff to apex)
         self._sample_in = 0  #: control calls to the next sample
         self._bottom = False
-        self._rate_prev = 0.0
+        self._tick[sk.RATE_PREV] = 0.0  # the slides' compression rate last call (m/s)
+        #: this call may be a compiled stance tick: the last call was a stance call whose
+        #: command is set (a thrust that is a number: its key compares equal)
+        self._stance_ready = False
         self._current: HopRecord | None = None
         self._pending: HopRecord | None = None
         self._liftoff_vx = 0.0  # signed CoM speed at the last liftoff (m/s)
@@ -147,7 +154,7 @@ class PhaseController:
     def act(self, o) -> JointCommand:
         g = self._gains
         # Fast paths: the long stretches where nothing can change (phase III away from the
-        # apex, waiting for touchdown; stance after the thrust ramp, waiting for liftoff).
+        # apex, waiting for touchdown; stance between its events, one compiled call).
         ph = self.phase
         if ph == "III" and self._released:
             if o.foot_force <= g.touch_force:
@@ -156,6 +163,18 @@ class PhaseController:
                     self._vz_prev = float(bvz)
                     if self._sampling:
                         self._sample_flight(o, None)
+                    return self.cmd
+        elif ph == "I" and self._stance_ready and not self._sampling:
+            # The Python below, when neither liftoff (the foot off after the bottom) nor
+            # the bottom (the kernel returns True, changing nothing) is this call's: the
+            # rate, the screw's set-points; the last call set the rest of the command.
+            if not self._bottom or o.foot_force > g.touch_force:
+                self._vz_prev = float(o.body_vel[1])
+                jp, jv, sc, plan = o.joint_pos, o.joint_vel, o.screw, self.screw.plan
+                if not sk.stance_tick(
+                    jp, jv, sc, o.time, self._bottom, self._tick, plan, self.cmd.block
+                ):
+                    self.cmd.changed()
                     return self.cmd
         hip, upper_comp, knee, lower_comp = o.joint_pos.tolist()
         touching = o.foot_force > g.touch_force
@@ -174,6 +193,7 @@ class PhaseController:
         ph = self.phase
         if ph == "I":
             key = (ph, self._stance_thrust(o, upper_comp, lower_comp), 0.0)
+            self._stance_ready = key[1] == key[1]
         else:
             self._released = o.time >= self.screw.profile.end
             if ph == "IIa":
@@ -225,41 +245,12 @@ class PhaseController:
         if self.phase == "IIb" and knee < g.straight_tol and abs(hip - target_hip) < g.straight_tol:
             self._enter("III", o.time)
 
-    def _stance_thrust(self, o, upper_comp: float, lower_comp: float) -> float:
-        """The stance thrust (N) of this call: the one decided at touchdown, decided again
-        at the bottom of stance (the slides' compression rate turning negative,
-        ``upper_comp``/``lower_comp`` m) from the upper spring's sensed compression there
-        (its slide plus the screw's travel), the nut's move re-planned to it."""
-        _, upper_rate, _, lower_rate = o.joint_vel.tolist()  # Python floats: faster
-        rate = upper_rate + lower_rate
-        if not self._bottom and self._rate_prev > 0.0 >= rate and upper_comp + lower_comp > 0.005:
-            self._bottom = True
-            self._thrust_full = self._thrust_for(upper_comp + float(o.screw[0]))
-            t, end = float(o.time), self.screw.profile.end
-            self.screw.move_to(t, self._thrust_full / self.leg.k1, end=end)
-            rec = self._pending
-            if rec is not None:
-                rec.thrust = self._thrust_full
-                rec.saturated = self._saturated
-        self._rate_prev = rate
-        self._thrust = self.leg.k1 * self.screw.target
-        return self._thrust
-
     # ----------------------------------------------------------------- events
     def _enter(self, phase: str, t: float) -> None:
         self.phase = phase
         self.phase_log.append((float(t), phase))
         if self._current is not None:
             self._current.phases.append(phase)
-
-    def _thrust_for(self, bottom_compression: float) -> float:
-        """Thrust (N) from the bottom of stance to liftoff, at the upper spring's compression
-        ``bottom_compression`` (m): the calibrated model's thrust for the energy asked."""
-        self._bottom_compression = bottom_compression
-        f, self._work, self._saturated = self.calibration.thrust_for(
-            self._energy, bottom_compression, self._impact, self._damping
-        )
-        return f
 
     def _on_touchdown(self, o) -> None:
         self._enter("I", o.time)
@@ -270,7 +261,7 @@ class PhaseController:
         self._sampling = False
         self._released = True
         self._bottom = False
-        self._rate_prev = 0.0
+        self._tick[sk.RATE_PREV] = 0.0
         self._work = 0.0
         self._bottom_compression = math.nan
         # The stance energy the template asked for and the loss estimates the calibrated
@@ -286,15 +277,6 @@ class PhaseController:
             self.touchdown_errors.append(alpha_meas - rec.alpha)
         self._ground = ground
         self._pending = rec
-
-    def _plan_screw(self, o, rec, alpha: float) -> None:
-        """At touchdown: the nut's move to the thrust for the bottom compression the
-        template predicts (landing at ``alpha`` rad), straddling the predicted bottom."""
-        f = 0.0
-        if rec is not None:
-            args = (self._energy, self._impact, self._damping)
-            f = touchdown_thrust(self.calibration, self.leg, self.template, rec, alpha, *args)
-        self.screw.plan_stance(float(o.time), f / self.leg.k1, -float(o.body_vel[1]))
 
     def _sample_flight(self, o, com) -> None:
         """Add this call's CoM (``com``, or computed when its turn comes) to the flight's

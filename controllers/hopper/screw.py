@@ -20,6 +20,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from controllers.hopper import stance_kernel as sk
 from controllers.hopper.calibration import upper_spring_share
 from controllers.hopper.template_fit import template_step
 
@@ -70,7 +73,7 @@ class ScrewProfile:
     (m/s^2) at ``t0`` (s) to rest at ``p1`` after ``duration`` (s); held before and
     after."""
 
-    __slots__ = ("t0", "duration", "p1", "_c")
+    __slots__ = ("t0", "duration", "p1", "_c", "end")
 
     def __init__(self, t0: float, duration: float, p0: float, p1: float, v0=0.0, a0=0.0):
         self.t0, self.duration, self.p1 = float(t0), max(float(duration), 1e-6), float(p1)
@@ -82,11 +85,13 @@ class ScrewProfile:
         c4 = (-15.0 * d + 7.0 * dv * T - da * T * T) / T**4
         c5 = (6.0 * d - 3.0 * dv * T + 0.5 * da * T * T) / T**5
         self._c = (float(p0), float(v0), 0.5 * float(a0), c3, c4, c5)
+        self.end = self.t0 + self.duration  #: when the nut arrives (s)
 
-    @property
-    def end(self) -> float:
-        """When the nut arrives (s)."""
-        return self.t0 + self.duration
+    def pack(self, plan: np.ndarray) -> None:
+        """Write the profile into a compiled kernel's ``plan`` array
+        (:mod:`controllers.hopper.stance_kernel`: start, end, final position, coefficients)."""
+        plan[sk.T0], plan[sk.END], plan[sk.P1] = self.t0, self.end, self.p1
+        plan[sk.C0 : sk.C0 + 6] = self._c
 
     def at(self, t: float) -> tuple[float, float, float]:
         """(position m, velocity m/s, acceleration m/s^2) at time ``t`` (s)."""
@@ -112,7 +117,21 @@ class ScrewMotion:
     def __init__(self, leg, period: float = 0.005, delay: float = 0.001):
         self.leg = leg
         self.ahead = 0.5 * period + delay
+        #: The current profile, the look-ahead and the reflected mass for the compiled
+        #: set-points (:mod:`controllers.hopper.stance_kernel`), kept with :attr:`profile`.
+        self.plan = np.zeros(sk.PLAN_SIZE)
+        self.plan[sk.AHEAD], self.plan[sk.MASS] = self.ahead, leg.screw_mass
         self.profile = ScrewProfile(0.0, MIN_MOVE, 0.0, 0.0)
+
+    @property
+    def profile(self) -> ScrewProfile:
+        """The nut's planned move (setting it also packs it into :attr:`plan`)."""
+        return self._profile
+
+    @profile.setter
+    def profile(self, profile: ScrewProfile) -> None:
+        self._profile = profile
+        profile.pack(self.plan)
 
     def reset(self) -> None:
         self.profile = ScrewProfile(0.0, MIN_MOVE, 0.0, 0.0)
@@ -147,13 +166,9 @@ class ScrewMotion:
     def command(self, c, i: int, gains, t: float, spring_load: float) -> None:
         """Write drive ``i``'s set-points in the JointCommand ``c`` at time ``t`` (s):
         the profile's position and velocity, feedforward ``spring_load`` (N, the sensed
-        ``k1 c1`` the nut holds) plus the profile's ``M a``, ``gains``' screw PD."""
-        p, v, a = self.profile.at(t + self.ahead)
-        c.target[i] = p
-        c.velocity[i] = v
-        c.force[i] = spring_load + self.leg.screw_mass * a
-        c.kp[i] = gains.screw_kp
-        c.kd[i] = gains.screw_kd
+        ``k1 c1`` the nut holds) plus the profile's ``M a``, ``gains``' screw PD (compiled:
+        :func:`~controllers.hopper.stance_kernel.screw_command`)."""
+        sk.screw_command(self.plan, t, spring_load, gains.screw_kp, gains.screw_kd, c.block, i)
 
 
 def touchdown_thrust(calibration, leg, template, rec, alpha, energy, impact, damping) -> float:
