@@ -189,6 +189,15 @@ def geom_labels(m: mujoco.MjModel) -> list[str]:
     return labels
 
 
+class ContactArrays(NamedTuple):
+    """A run of contacts' geom pairs, frames and positions (one row per contact, as in
+    ``MjData.contact``)."""
+
+    geom: np.ndarray
+    frame: np.ndarray
+    pos: np.ndarray
+
+
 def riser_hit(
     d: mujoco.MjData,
     robot_geom: Any,
@@ -203,10 +212,21 @@ def riser_hit(
     x in m), or a foot touching a face whose normal has ``|n_x| > riser_normal``. Only
     robot-vs-world contacts count: contacts within the robot or within the world are
     skipped. ``robot_geom``/``foot_geom``: per geom id, a bool."""
-    n = d.ncon
-    if n == 0:
+    if d.ncon == 0:
         return ""
-    con = d.contact
+    return contacts_hit(d.contact, robot_geom, foot_geom, riser_normal, nonfoot_collides, labels)
+
+
+def contacts_hit(
+    con: Any,
+    robot_geom: Any,
+    foot_geom: Any,
+    riser_normal: float,
+    nonfoot_collides: bool = True,
+    labels: Sequence[str] | None = None,
+) -> str:
+    """:func:`riser_hit` over the contacts ``con`` (``geom``, ``frame`` and ``pos`` arrays
+    with one row per contact: an ``MjData.contact`` or :class:`ContactArrays`)."""
     frame = con.frame  # each contact's normal x read as a Python float where it is needed
     for i, (g0, g1) in enumerate(con.geom.tolist()):
         if robot_geom[g0] == robot_geom[g1]:
@@ -222,6 +242,23 @@ def riser_hit(
     return ""
 
 
+def contact_views(d: mujoco.MjData) -> Callable[[int], ContactArrays]:
+    """``views(n)``: :class:`ContactArrays` of ``d``'s first ``n`` contacts, called with
+    ``n = d.ncon``. Each count's arrays are made once: MuJoCo keeps ``d->contact`` at the
+    start of ``d``'s arena (``mj_clearEfc``), so the first ``n`` contacts are always the
+    same memory, while ``d.contact.frame`` and the like build new views (~2 us a call)."""
+    cache: dict[int, ContactArrays] = {}
+
+    def views(n: int) -> ContactArrays:
+        v = cache.get(n)
+        if v is None:
+            con = d.contact
+            v = cache[n] = ContactArrays(con.geom, con.frame, con.pos)
+        return v
+
+    return views
+
+
 def _each(trackers: list[Callable[[float], None]]) -> Callable[[float], None]:
     def track_each(t: float) -> None:
         for track in trackers:
@@ -233,17 +270,17 @@ def _each(trackers: list[Callable[[float], None]]) -> Callable[[float], None]:
 def make_hit_check(spec: RobotSpec, riser_normal: float) -> Callable[[int], str]:
     """``hit(ncon)`` (called with ``d.ncon`` > 0): :func:`riser_hit`'s description or ''.
     When one foot is the robot's only colliding part, the contact normals alone decide."""
-    d = spec.data
+    views = contact_views(spec.data)
     nonfoot = spec.nonfoot_collides
     if nonfoot or len(spec.feet) > 1:
         robot, foot = list(spec.robot_geom), list(spec.foot_geom)
         labels = geom_labels(spec.model)
 
-        return lambda n_con: riser_hit(d, robot, foot, riser_normal, nonfoot, labels)
+        return lambda n_con: contacts_hit(views(n_con), robot, foot, riser_normal, nonfoot, labels)
 
     def sole_hit(n_con: int) -> str:
-        fr = d.contact.frame
-        nx = abs(fr[0, 0]) if n_con == 1 else float(np.abs(fr[:, 0]).max())
+        fr = views(n_con).frame
+        nx = abs(fr.item(0)) if n_con == 1 else float(np.abs(fr[:, 0]).max())
         if nx > riser_normal:
             return f"the foot hit a riser or nosing (contact normal |n_x| = {nx:.2f})"
         return ""
