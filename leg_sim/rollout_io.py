@@ -16,7 +16,7 @@ import numpy as np
 from leg_sim.drive_model import KD, KP, is_dcmotor, plain_force_controls
 from leg_sim.log import LogWriter
 from leg_sim.robot_spec import RobotSpec
-from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo
+from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo_block
 from leg_sim.rollout_types import JointCommand, RolloutConfig
 from leg_sim.sensing import NOISE_BLOCK, make_imu_sense
 from leg_sim.sensing_kernel import gather_noisy
@@ -120,8 +120,7 @@ def _servo_writers(m, d, act_list, gear, motor, adr):
         ctrl[:] = 0.0
 
     def apply_command(c: JointCommand) -> None:
-        apply_servo(c.force, c.target, c.velocity, c.kp, c.kd, applied, drives, gears,
-                    gainprm, biasprm, ctrl)  # fmt: skip
+        apply_servo_block(c.block, applied, drives, gears, gainprm, biasprm, ctrl)
 
     return motor_mode, apply_command, forget
 

@@ -5,7 +5,8 @@
 most of it passing the arrays. The arithmetic is the Python's, in the same order; a drive
 whose five values equal (``==``, as Python's tuple comparison: NaN never does, -0.0 does
 0.0) those it was last set to is skipped. ``tests/test_biped_kernels.py`` checks the kernel
-against its Python reference (``apply_servo.py_func``).
+against its Python reference (``apply_servo.py_func``), and :func:`apply_servo_block` (the
+rollout's: the command as one array) against it.
 """
 
 from __future__ import annotations
@@ -51,6 +52,15 @@ def apply_servo(force, target, velocity, kp, kd, applied, drives, gear, gainprm,
             b[1] = -p / g2
             b[2] = -dd / g2
             ctrl[j] = g * tg
+
+
+@njit(cache=True)
+def apply_servo_block(cmd, applied, drives, gear, gainprm, biasprm, ctrl):  # pragma: no cover
+    """:func:`apply_servo` with the command as one (5, n) array ``cmd`` (rows force,
+    target, velocity, kp, kd: a JointCommand's ``block``): one argument for five."""
+    apply_servo(
+        cmd[0], cmd[1], cmd[2], cmd[3], cmd[4], applied, drives, gear, gainprm, biasprm, ctrl
+    )
 
 
 @njit(cache=True)

@@ -49,8 +49,8 @@ class JointCommand:
     m/s), ``kp`` (N m/rad or N/m) and ``kd`` (N m s/rad or N s/m) the servo gains in
     joint coordinates (0 and 0: a pure force/torque): the drive applies
     ``force + kp (target - q) + kd (velocity - dq/dt)`` within its limits. Mutate the
-    arrays in place and call :meth:`changed` (it bumps ``revision``) whenever a value
-    changes.
+    arrays in place (they are the rows of ``block``, which the drives read) and call
+    :meth:`changed` (it bumps ``revision``) whenever a value changes.
     """
 
     __slots__ = ("force", "target", "velocity", "kp", "kd", "revision", "block")

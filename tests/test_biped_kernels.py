@@ -66,7 +66,7 @@ def test_apply_servo_matches_python() -> None:
     ``forget`` (everything written again)."""
     from leg_sim.biped_physics import biped_scene
     from leg_sim.drive_model import is_dcmotor
-    from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo
+    from leg_sim.rollout_kernels import APPLIED_COLUMNS, apply_servo, apply_servo_block
     from leg_sim.terrain import load_course
 
     spec = biped_scene(load_course("flat")).rollout_spec()
@@ -77,7 +77,12 @@ def test_apply_servo_matches_python() -> None:
     )
     gears = np.array(spec.drives.gears, dtype=float)
     states = {}
-    for name, fn in (("compiled", apply_servo), ("python", apply_servo.py_func)):
+
+    def block(*args):  # the rollout's call: the command's five arrays as one
+        apply_servo_block(np.array(args[:5]), *args[5:])
+
+    kernels = (("compiled", apply_servo), ("python", apply_servo.py_func), ("block", block))
+    for name, fn in kernels:
         gain, bias, ctrl = m.actuator_gainprm.copy(), m.actuator_biasprm.copy(), d.ctrl.copy()
         applied = np.zeros((len(ids), APPLIED_COLUMNS))
         trace = []
@@ -93,7 +98,7 @@ def test_apply_servo_matches_python() -> None:
             fn(*cmd, applied, drives, gears, gain, bias, ctrl)
             trace.append(gain.tobytes() + bias.tobytes() + ctrl.tobytes() + applied.tobytes())
         states[name] = trace
-    assert states["compiled"] == states["python"]
+    assert states["compiled"] == states["python"] == states["block"]
 
 
 def test_gather_noisy_matches_take_and_add() -> None:
