@@ -49,18 +49,17 @@ class JointCommand:
     m/s), ``kp`` (N m/rad or N/m) and ``kd`` (N m s/rad or N s/m) the servo gains in
     joint coordinates (0 and 0: a pure force/torque): the drive applies
     ``force + kp (target - q) + kd (velocity - dq/dt)`` within its limits. Mutate the
-    arrays in place and call :meth:`changed` (it bumps ``revision``) whenever a value
-    changes.
+    arrays in place (they are the rows of ``block``, which the drives read) and call
+    :meth:`changed` (it bumps ``revision``) whenever a value changes.
     """
 
-    __slots__ = ("force", "target", "velocity", "kp", "kd", "revision")
+    __slots__ = ("force", "target", "velocity", "kp", "kd", "revision", "block")
 
     def __init__(self, n: int = len(ACTUATORS)):
-        self.force = np.zeros(n)
-        self.target = np.zeros(n)
-        self.velocity = np.zeros(n)
-        self.kp = np.zeros(n)
-        self.kd = np.zeros(n)
+        #: The five arrays as the rows of one (5, n) array (force, target, velocity, kp,
+        #: kd), for a compiled controller stage to write in one argument.
+        self.block = np.zeros((5, n))
+        self.force, self.target, self.velocity, self.kp, self.kd = self.block
         self.revision = 0
 
     def changed(self) -> None:
