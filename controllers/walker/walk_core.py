@@ -50,14 +50,13 @@ class CompiledWalk:
     def _core_setup(self, own: bool, constants: tuple[float, float, float]) -> None:
         """Ready the kernel's arrays; ``own``: the core methods are the walking
         controller's; ``constants``: its stance knee (rad) and screw servo gains (N/m,
-        N s/m). The command's arrays become rows of one (5, n) block."""
+        N s/m). The kernel writes the command's rows through its ``block`` (the one array
+        the drives read)."""
         self._core_constants = constants
         self._core_on = bool(self.compiled_core and own and self._compiled_swing
                              and type(self.ground) is VirtualGround)  # fmt: skip
         cmd: JointCommand = self.command
-        block = np.array([cmd.force, cmd.target, cmd.velocity, cmd.kp, cmd.kd])
-        cmd.force, cmd.target, cmd.velocity, cmd.kp, cmd.kd = block
-        self._core_cmd = block
+        self._core_cmd = cmd.block
         #: The kernel's state, then its parameters (:func:`~controllers.walker.
         #: walk_kernel.walk_core`'s ``st``).
         self._core_state = np.zeros(K.N_STATE + K.N_PARAMS)
