@@ -66,6 +66,7 @@ import numpy as np
 import tomllib
 
 from leg_sim.terrain_geometry import build_geometry, lay_out, slope_supports
+from leg_sim.terrain_kernel import heights
 from leg_sim.terrain_mjcf import add_geometry, write_hfields
 
 #: Folder of the built-in course files.
@@ -255,7 +256,9 @@ class Course:
         geo = build_geometry(self.segments, layout, self.run_up, self.run_out, self.floor)
         self._rough_heights = geo.rough_heights
         arr = np.array(geo.pieces, dtype=float)
-        self._xa, self._xb, self._za, self._zb = arr.T.copy()
+        # (4, n): the pieces' xa, xb, za, zb, one array for the compiled height
+        self._piece_table = arr.T.copy()
+        self._xa, self._xb, self._za, self._zb = self._piece_table
         self._extra = np.array(geo.extra, dtype=float).reshape(-1, 4)
         self._boxes = tuple(geo.boxes)
         self._hfields = tuple(geo.hfields)
@@ -281,21 +284,8 @@ class Course:
             return self._height_scalar(float(x))
         xq = np.asarray(x, dtype=float)
         flat = xq.ravel()
-        n = len(self._xa)
-        k = np.clip(np.searchsorted(self._xa, flat, side="right") - 1, 0, n - 1)
-        z = self._eval(k, flat)
-        # the piece ending exactly here (riser top)
-        km = np.clip(k - 1, 0, n - 1)
-        at_start = (flat == self._xa[k]) & (k > 0)
-        if at_start.any():
-            z[at_start] = np.maximum(z[at_start], self._zb[km[at_start]])
-        for xa, xb, za, zb in self._extra:
-            lo, hi = min(xa, xb), max(xa, xb)
-            m = (flat >= lo) & (flat <= hi)
-            if m.any():
-                z[m] = np.maximum(z[m], za + (zb - za) * (flat[m] - xa) / (xb - xa))
-        z = np.maximum(z, self.floor)
-        z[np.isnan(flat)] = np.nan
+        z = np.empty(flat.size)
+        heights(self._piece_table, self._extra, self.floor, flat, z)
         if xq.ndim == 0:
             return float(z[0])
         return z.reshape(xq.shape)
@@ -322,13 +312,6 @@ class Course:
             if min(ea, eb) <= x <= max(ea, eb):
                 z = max(z, ez0 + (ez1 - ez0) * (x - ea) / (eb - ea))
         return float(max(z, self.floor))
-
-    def _eval(self, k: np.ndarray, x: np.ndarray) -> np.ndarray:
-        xa, xb, za, zb = self._xa[k], self._xb[k], self._za[k], self._zb[k]
-        inside = (x >= xa) & (x <= xb)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            z = za + (zb - za) * np.clip((x - xa) / (xb - xa), 0.0, 1.0)
-        return np.where(inside, z, self.floor)
 
     @property
     def end_x(self) -> float:
