@@ -63,6 +63,20 @@ def _min_jerk(u: float) -> float:
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
+def linspace(start: float, stop: float, num: int) -> np.ndarray:
+    """``np.linspace(start, stop, num)`` of two floats (m), ``num`` >= 2, the same bits:
+    its ``arange(num) * step + start`` with the last point ``stop``, without its ~6 us of
+    dispatch (a zero step, as from a denormal span, takes NumPy's own path)."""
+    step = (stop - start) / (num - 1)
+    if step == 0.0:
+        return np.linspace(start, stop, num)
+    y = np.arange(num, dtype=float)
+    y *= step
+    y += start
+    y[-1] = stop
+    return y
+
+
 class VirtualGround:
     """The flat-looking ground of the module doc and each leg's nut offset on it.
 
@@ -145,10 +159,10 @@ class VirtualGround:
         if self.terrain is None:
             return False
         here = self._height(foot_x)
-        ahead = np.linspace(foot_x, foot_x + reach, 26)
+        ahead = linspace(foot_x, foot_x + reach, 26)
         # One vectorised look-up of the map (a Course's scalar and vectorised heights are
         # the same arithmetic), not 26 scalar ones (~10 us each).
-        return float(np.max(np.asarray(self.terrain(ahead), dtype=float))) > here + rise
+        return float(np.asarray(self.terrain(ahead), dtype=float).max()) > here + rise
 
     def last_riser(self, x0: float, x1: float, rise: float) -> float | None:
         """The x (m) of the last riser (the map's ground stepping up by more than
@@ -157,7 +171,7 @@ class VirtualGround:
             return None
         xs = np.arange(x0, x1 + 0.01, 0.01)
         h = np.asarray(self.terrain(xs), dtype=float)  # the map's vectorised height
-        up = np.flatnonzero(np.diff(h) > rise)
+        up = ((h[1:] - h[:-1]) > rise).nonzero()[0]  # (np.diff and flatnonzero, undispatched)
         return float(0.5 * (xs[up[-1]] + xs[up[-1] + 1])) if len(up) else None
 
     def next_foothold(self) -> float:

@@ -76,7 +76,8 @@ class FootholdPlanner:
         """The x (m) of the map's edges (risers and drops) between ``x0`` and ``x1``."""
         xs = np.arange(x0, x1 + self.resolution, self.resolution)
         h = np.asarray(terrain(xs), dtype=float)  # the map's vectorised height
-        jumps = np.flatnonzero(np.abs(np.diff(h)) > self.edge)
+        # np.diff and flatnonzero written out (their dispatch costs more than the work)
+        jumps = (np.abs(h[1:] - h[:-1]) > self.edge).nonzero()[0]
         return 0.5 * (xs[jumps] + xs[jumps + 1])
 
     def target(self, terrain, predicted: float, step: float) -> float | None:
