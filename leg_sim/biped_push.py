@@ -23,6 +23,16 @@ from leg_sim.validation import check_real
 #: How long (s) a push's force is held: 0.1 s, a shove rather than a kick.
 PUSH_DURATION = 0.1
 
+#: The walking gait's own noise band (y m, beta rad, speed m/s): 1.25 times the largest
+#: deviation of an unpushed flat walk's VLO from the mean of the 4 VLOs before it
+#: (``leg_sim.commands.walk_summary.SETTLE_REFERENCE``), over noise seeds 0-5 and 30 s
+#: each (``scripts/walk_push_recovery.py``; measured (0.00103, 0.0235, 0.0071) with the
+#: stabiliser on the biped's return map), rounded up; the margin keeps a rare noise
+#: excursion past the six seeds' largest (seed 3 reached 1.02 times it in beta, 11 s after
+#: a push) from counting as no recovery. (The walker template's deadbeat alone wanders 5
+#: times as far: (0.0054, 0.105, 0.032).)
+RECOVERY_BAND = (0.0013, 0.03, 0.009)
+
 
 @dataclass(frozen=True)
 class TorsoPush:

@@ -4,7 +4,7 @@
    (y m, beta rad, speed m/s) against the mean of the
    :data:`~leg_sim.commands.walk_summary.SETTLE_REFERENCE` VLOs before it (the reference
    a push's recovery is measured from), from the 8th VLO on: the largest deviation per
-   component (what ``RECOVERY_BAND`` in ``leg_sim/commands/walk_summary.py`` holds,
+   component (what ``RECOVERY_BAND`` in ``leg_sim/biped_push.py`` holds,
    rounded up).
 2. The recovery: forward pushes of 5, 10 and 20 N s starting at the mid-stance VLO
    nearest 5 s, per seed: the walk's ``recovery_strides`` (against ``RECOVERY_BAND``)

@@ -63,20 +63,21 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from controllers.walker.stabiliser import STATE
+from leg_sim.biped_push import RECOVERY_BAND
 from leg_sim.physics import MODELS_DIR
 
 #: The stored push map of the default walking gait.
 PUSH_MAP_PATH = MODELS_DIR / "walk_push_map.json"
-STATE = ("y", "beta", "energy")
 INPUTS = ("alpha", "energy_goal", "brake")
 #: The units (m, rad, J) state distances are measured in, and the inputs' (rad, J, m).
 STATE_SCALE = np.array([0.01, 0.1, 10.0])
 INPUT_SCALE = np.array([0.02, 10.0, 0.02])
 #: The planner's unit of a VLO's miss (m, rad, J): the recovery band's y and beta
-#: (``leg_sim.commands.walk_summary.RECOVERY_BAND``) and the energy of its speed, 0.009
-#: m/s at 1.1 m/s in 80 kg (0.8 J; at 3 J the plan let the energy drift 10 J low while
-#: it steered beta).
-MISS_SCALE = np.array([0.0013, 0.03, 0.8])
+#: (:data:`leg_sim.biped_push.RECOVERY_BAND`) and the energy of its speed, 0.009 m/s at
+#: 1.1 m/s in 80 kg (0.8 J; at 3 J the plan let the energy drift 10 J low while it
+#: steered beta).
+MISS_SCALE = np.array([RECOVERY_BAND[0], RECOVERY_BAND[1], 0.8])
 #: The weight of the next VLO's miss beside that of the one after it.
 NEXT_WEIGHT = 0.25
 #: The inputs' cost beside the miss's (per :data:`INPUT_SCALE` of change).

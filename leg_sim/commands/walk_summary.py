@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from leg_sim.biped_push import RECOVERY_BAND  # noqa: F401  (the push summary's band, re-exported)
+
 #: The course a walk or run takes without ``--course``.
 DEFAULT_COURSE = "flat"
 
@@ -30,14 +32,6 @@ class WalkRun:
 #: its mean over the last :data:`SETTLE_REFERENCE` VLOs before the push.
 SETTLE_TOLERANCE = (0.01, 0.05, 0.05)
 SETTLE_REFERENCE = 4
-#: The walking gait's own noise band (y m, beta rad, speed m/s): 1.25 times the largest
-#: deviation of an unpushed flat walk's VLO from the mean of the :data:`SETTLE_REFERENCE`
-#: VLOs before it, over noise seeds 0-5 and 30 s each (``scripts/walk_push_recovery.py``;
-#: measured (0.00103, 0.0235, 0.0071) with the stabiliser on the biped's return map),
-#: rounded up; the margin keeps a rare noise excursion past the six seeds' largest (seed
-#: 3 reached 1.02 times it in beta, 11 s after a push) from counting as no recovery. (The
-#: walker template's deadbeat alone wanders 5 times as far: (0.0054, 0.105, 0.032).)
-RECOVERY_BAND = (0.0013, 0.03, 0.009)
 
 
 def push_summary_of(gait_states: tuple[np.ndarray, np.ndarray], push, band=None) -> dict:
