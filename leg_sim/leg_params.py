@@ -49,10 +49,6 @@ class LegParams:
     screw_force: float  #: the screw motor's peak force on the nut (its current limit, N)
     gravity: float  #: magnitude of gravity, m/s^2
     timestep: float
-    #: the widest colliding radius between knee and sole (:func:`shank_radius`): how close
-    #: the straight leg's axis may pass a nosing; collision geometry only, so no part of
-    #: the stance calibration's fingerprint
-    shank_radius: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -167,7 +163,6 @@ def leg_params(physics_or_model) -> LegParams:
         screw_force=screw.peak_force,
         gravity=float(np.linalg.norm(m.opt.gravity)),
         timestep=float(m.opt.timestep),
-        shank_radius=shank_radius(m),
     )
 
 

@@ -15,6 +15,7 @@ import pytest
 from controllers.stairs import map_queries as mq
 from controllers.stairs import search as ss
 from controllers.stairs.params import SWEEP_SDS
+from controllers.stairs.stairs_search import design_shank_radius
 from leg_sim.commands.hop import hop
 from leg_sim.commands.studies.robustness import course_for, levels, run_trial
 from leg_sim.templates.slip import RESULT_FIELDS
@@ -43,13 +44,13 @@ def _sweep(planner, fx: float, ground: float, step) -> float:
     ahead = step[RESULT_FIELDS.index("liftoff_x")] - step[RESULT_FIELDS.index("foot_x")]
     length = leg.l0 + step[RESULT_FIELDS.index("rest_length_change")]
     return mq.sweep_clearance(
-        fx, ground, ahead, length, tm.edges, tm.sides, leg.foot_radius, leg.shank_radius
+        fx, ground, ahead, length, tm.edges, tm.sides, leg.foot_radius, design_shank_radius()
     )
 
 
 def test_the_sweep_clearance_is_the_leaning_legs_distance_from_the_nosing(planner):
     tm, leg = planner.terrain_map, planner.leg
-    shank = leg.shank_radius
+    shank = design_shank_radius()
     assert shank == pytest.approx(0.025)  # models/leg.xml's shank capsule
     nose = float(tm.height(RISER + 0.01)) - leg.foot_radius  # above the sole's centre
     gap, lean = 0.08, math.radians(15.0)

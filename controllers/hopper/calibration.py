@@ -281,17 +281,11 @@ def upper_spring_share(leg, bottom_length: float) -> float:
     )
 
 
-#: LegParams fields a stance calibration does not depend on (collision geometry).
-NOT_FINGERPRINTED = frozenset({"shank_radius"})
-
-
 def leg_fingerprint(leg) -> dict:
     """The parameters of a ``LegParams`` a calibration is valid for, by name (floats, and
     lists of floats for ranges), as they read back from JSON."""
     out = {}
     for k, v in sorted(vars(leg).items()):
-        if k in NOT_FINGERPRINTED:
-            continue
         if isinstance(v, (int, float)):
             out[k] = float(v)
         elif isinstance(v, tuple):

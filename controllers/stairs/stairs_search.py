@@ -7,6 +7,7 @@ and stance energy model. Units: m, m/s, rad, J.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -36,6 +37,19 @@ from leg_sim.templates.slip import (
     ApexResult,
     apex_result,
 )
+
+
+@functools.lru_cache(maxsize=1)
+def design_shank_radius() -> float:
+    """The leg design's shank radius (m, :func:`leg_sim.leg_params.shank_radius` of
+    ``models/leg.xml``): ``LegParams`` carries no collision geometry (its fields are the
+    stance calibration's fingerprint), so the sweep check reads the design's file once."""
+    import mujoco
+
+    from leg_sim.leg_params import shank_radius
+    from leg_sim.physics import LEG_XML
+
+    return shank_radius(mujoco.MjModel.from_xml_path(str(LEG_XML)))
 
 
 class StairFoothold(NamedTuple):
@@ -80,7 +94,7 @@ class StairsSearch:
             preferred_margin=g.nosing_margin,
             preferred_weight=PREFERRED_WEIGHT,
             foot_radius=leg.foot_radius,
-            shank_radius=leg.shank_radius,
+            shank_radius=design_shank_radius(),
             sweep_margin=0.0,
         )
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
