@@ -104,3 +104,15 @@ def test_the_noise_rows_trial_whose_shank_hit_the_nosing_completes():
     level = dict(levels("noise"))["sx0.02_sv0.1"]
     out = run_trial(course_for("noise", 0, TRIAL), level, seed=TRIAL, max_time=None)
     assert out["status"] == "completed", out["message"]
+
+
+def _thick_shank(root) -> None:
+    """A leg design whose shank capsule is 4 cm thick (models/leg.xml's: 2.5 cm)."""
+    root.find("geom", "shank_collision").size = [0.04]
+
+
+def test_a_leg_designs_own_shank_is_the_one_its_plans_keep_off_the_nosings():
+    run = hop(Course.from_dict(course_for("noise", 0, TRIAL)), max_time=0.05, leg_edit=_thick_shank)
+    planner = run.controller.planner
+    assert planner.stairs.params[ss.P_SHANK_RADIUS] == pytest.approx(0.04)
+    assert design_shank_radius() == pytest.approx(0.025)  # the default design unchanged

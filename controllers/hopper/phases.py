@@ -66,7 +66,9 @@ class PhaseController(StanceThrust):
     ``deadbeat``: a callable with :func:`running_deadbeat`'s signature (a
     ``RunningDeadbeatTable`` is faster); ``calibration``: the leg's
     :class:`AnchorCalibration` (default: the stored one when it is for ``leg``, else the
-    uncalibrated prior).
+    uncalibrated prior); ``shank_radius`` (m): the shank's collision radius the stairs
+    plans keep off the nosings (:func:`leg_sim.leg_params.shank_radius` of the compiled
+    leg; None: the default design's). ``LegParams`` carries no collision geometry.
     """
 
     def __init__(
@@ -77,6 +79,7 @@ class PhaseController(StanceThrust):
         edges=None,
         deadbeat=None,
         calibration: AnchorCalibration | None = None,
+        shank_radius: float | None = None,
     ):
         self.leg = leg
         self.calibration = calibration or AnchorCalibration.for_leg(leg)
@@ -86,7 +89,13 @@ class PhaseController(StanceThrust):
         edges = None if edges is None else sorted(float(e) for e in edges)
         #: Plans every landing; owns the terrain map and the stance energy model.
         self.planner = FootholdPlanner(
-            leg, self.gains, self.template, self.calibration, self.deadbeat, edges
+            leg,
+            self.gains,
+            self.template,
+            self.calibration,
+            self.deadbeat,
+            edges,
+            shank_radius=shank_radius,
         )
         self.losses = StanceLosses.for_leg(leg, self.template)
         self.fit = ResidualFit(gain=self.gains.fit_gain)

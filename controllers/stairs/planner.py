@@ -43,10 +43,15 @@ class FootholdPlanner:
     """Plans each landing (module doc) for the leg ``leg`` (``LegParams``), its ``gains``,
     fitted ``template`` (``SlipParams``), ``calibration`` and ``deadbeat`` (a callable
     with :func:`running_deadbeat`'s signature). ``edges``: stair edges (m) to keep
-    footholds off, None: found on the map. :meth:`reset` takes the course map."""
+    footholds off, None: found on the map. ``shank_radius`` (m): the compiled leg's
+    (:func:`leg_sim.leg_params.shank_radius`; None: the design's). :meth:`reset` takes
+    the course map."""
 
-    def __init__(self, leg, gains, template, calibration, deadbeat, edges=None) -> None:
+    def __init__(
+        self, leg, gains, template, calibration, deadbeat, edges=None, shank_radius=None
+    ) -> None:
         self.leg = leg
+        self.shank_radius = shank_radius
         self._gains = gains
         self.template = template
         self.calibration = calibration
@@ -69,8 +74,14 @@ class FootholdPlanner:
     def gains(self, gains) -> None:
         self._gains = gains
         if self.terrain_map is not None:
-            self.stairs = StairsSearch(self.terrain_map, self.energy, self.leg, gains)
+            self.stairs = self._search(gains)
             self.set_foothold_sd(self.foothold_sd)
+
+    def _search(self, gains) -> StairsSearch:
+        """The stairs search on the current map with ``gains``."""
+        return StairsSearch(
+            self.terrain_map, self.energy, self.leg, gains, shank_radius=self.shank_radius
+        )
 
     def preferred_margin(self) -> float:
         """The margin (m) off the stair edges the stairs plans prefer: the gains' nosing
@@ -94,7 +105,7 @@ class FootholdPlanner:
             self.terrain_map = self.stairs = None
             return
         self.terrain_map = TerrainMap(terrain, self.edges)
-        self.stairs = StairsSearch(self.terrain_map, self.energy, self.leg, self.gains)
+        self.stairs = self._search(self.gains)
         self.set_foothold_sd(0.0)
 
     def target_speed(self, x: float) -> float:

@@ -70,9 +70,11 @@ class StairsSearch:
     (:class:`controllers.stairs.energy.StanceEnergy`) and the controller's gains.
     ``search``: the search function (default the compiled
     :func:`controllers.stairs.search.stair_search`; its ``py_func`` runs the same source
-    in Python)."""
+    in Python). ``shank_radius`` (m): the leg's shank radius for the stance sweep check
+    (:func:`leg_sim.leg_params.shank_radius` of the compiled leg; None: the design's,
+    :func:`design_shank_radius`)."""
 
-    def __init__(self, terrain_map, energy, leg, gains, search=None) -> None:
+    def __init__(self, terrain_map, energy, leg, gains, search=None, shank_radius=None) -> None:
         self.terrain_map = terrain_map
         self.energy = energy
         self.leg = leg
@@ -94,7 +96,7 @@ class StairsSearch:
             preferred_margin=g.nosing_margin,
             preferred_weight=PREFERRED_WEIGHT,
             foot_radius=leg.foot_radius,
-            shank_radius=design_shank_radius(),
+            shank_radius=design_shank_radius() if shank_radius is None else shank_radius,
             sweep_margin=0.0,
         )
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)

@@ -107,7 +107,7 @@ def hop(
     given, returns the controller the rollout runs instead (e.g. a probe that records the
     estimate against the simulator's state). Returns a :class:`HopRun`.
     """
-    from controllers.hopper.phases import PhaseController, PhaseGains
+    from controllers.hopper.phases import PhaseGains
     from leg_sim.physics import build_scene, leg_params
     from leg_sim.sim import RolloutConfig, rollout
 
@@ -122,10 +122,8 @@ def hop(
     leg = leg_params(physics)
     if gains is None:
         gains = PhaseGains(target_apex=apex, target_speed=speed)
-    from leg_sim.commands.calibrate import calibration_for
-
     seen, edges = _course_map(crs, blind, map_error, seed)
-    ctl = PhaseController(leg, gains, edges=edges, calibration=calibration_for(leg, leg_edit))
+    ctl = _controller(physics, leg, gains, edges, leg_edit)
     launch = (x0, float(crs.height(x0)) + apex, speed, 0.0)  # what set_apex_state set
     driver = _driver(ctl, leg, launch, float(crs.height(x0)), estimator, seen, map_error)
     cfg_kw = dict(max_time=max_time, seed=seed, **sensor_noise())
@@ -160,6 +158,22 @@ def _max_time(course, speed: float, max_time: float | None) -> float:
         length = (end if end is not None else 10.0) - _course_start(course)
         max_time = 10.0 + 2.0 * length / max(speed, 0.3)
     return check_real("max_time", max_time, lo=0.0, hi=1e5, lo_open=True)
+
+
+def _controller(physics, leg, gains, edges, leg_edit):
+    """The phase controller for the compiled leg ``physics`` (its ``LegParams`` ``leg``, its
+    shank for the stairs plans, a calibration made for the design ``leg_edit``)."""
+    from controllers.hopper.phases import PhaseController
+    from leg_sim.commands.calibrate import calibration_for
+    from leg_sim.leg_params import shank_radius
+
+    return PhaseController(
+        leg,
+        gains,
+        edges=edges,
+        calibration=calibration_for(leg, leg_edit),
+        shank_radius=shank_radius(physics),
+    )
 
 
 def _scene(course, build_scene, leg_edit=None):
