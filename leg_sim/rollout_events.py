@@ -1,21 +1,26 @@
 """The rollout loop's stages that watch the physics: step (with the contact interrupt) and
 detect events, for any :class:`leg_sim.robot_spec.RobotSpec`.
 
-Contact state is one Python bool per foot in a list shared by the stages (``contact``):
-the foot trackers debounce it, the stepper reads it for the contact interrupt, the apex
-check needs every foot off the ground. Events are recorded in an :class:`EventRecord`.
+Contact state is one row per foot in an array shared by the stages (:func:`foot_trackers`;
+column ``F_CONTACT`` 1.0 while the foot is down): the detector's compiled checks
+(:func:`leg_sim.rollout_kernels.detect_period`) debounce it, the stepper reads it for the
+contact interrupt, the apex check needs every foot off the ground. Events are recorded in
+an :class:`EventRecord`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
 
+from leg_sim import rollout_kernels as K
 from leg_sim.ground import GroundLookup
 from leg_sim.robot_spec import RobotSpec
+from leg_sim.rollout_kernels import detect_period
 from leg_sim.rollout_types import DIVERGENCE_WARNINGS, Event, RolloutConfig
 
 Ground = Callable[[float], float]
@@ -35,10 +40,17 @@ class EventRecord:
         self.pending.append(label)
 
 
-def initial_contact(spec: RobotSpec, cfg: RolloutConfig) -> list[bool]:
-    """Per foot, whether its touch sensor reads more than ``cfg.touch_threshold`` now."""
+def foot_trackers(spec: RobotSpec, cfg: RolloutConfig) -> np.ndarray:
+    """The feet's tracker rows (:data:`leg_sim.rollout_kernels.FOOT_COLUMNS` columns, no
+    change pending): ``F_CONTACT`` 1.0 where the foot's touch sensor reads more than
+    ``cfg.touch_threshold`` now."""
+    if len(spec.feet) > K.MAX_FEET:
+        raise ValueError(f"the rollout tracks at most {K.MAX_FEET} feet.")
     sd = spec.data.sensordata
-    return [bool(sd[f.touch_adr] > cfg.touch_threshold) for f in spec.feet]
+    feet = np.zeros((len(spec.feet), K.FOOT_COLUMNS))
+    down = [sd[f.touch_adr] > cfg.touch_threshold for f in spec.feet]
+    feet[:, K.F_CONTACT] = [1.0 if f else 0.0 for f in down]
+    return feet
 
 
 def make_snapshot(spec: RobotSpec) -> Callable[..., Event]:
@@ -68,7 +80,7 @@ def make_snapshot(spec: RobotSpec) -> Callable[..., Event]:
 def make_stepper(
     spec: RobotSpec,
     cfg: RolloutConfig,
-    contact: list[bool],
+    contact: np.ndarray,
     ground_at: Ground,
     fault: Callable[[mujoco.MjModel, mujoco.MjData], None] | None,
 ) -> Callable[[], int]:
@@ -78,6 +90,7 @@ def make_stepper(
     falls and a foot off the ground is within about one control period of it, one step at
     a time until that foot's force reaches ``interrupt_force`` (the controller is then
     called early). With ``fault``, it is called before every step (steps one at a time).
+    ``contact``: per foot 1.0 while it is down (the trackers' ``F_CONTACT`` column).
     """
     m, d = spec.model, spec.data
     sd = d.sensordata
@@ -95,7 +108,7 @@ def make_stepper(
             for n in range(1, k + 1):
                 fault(m, d)
                 step(m, d)
-                if irq and any(not contact[i] and sd[a] >= irq for i, a, _, _ in feet):
+                if irq and any(not contact.item(i) and sd[a] >= irq for i, a, _, _ in feet):
                     return n
             return k
 
@@ -108,7 +121,9 @@ def make_stepper(
         with several feet any near foot's, reaches the interrupt force."""
         if many:
             near = [
-                b for i, b, p, r in feet if not contact[i] and p[2] - r - ground_at(p[0]) < reach
+                b
+                for i, b, p, r in feet
+                if not contact.item(i) and p[2] - r - ground_at(p[0]) < reach
             ]
             for n in range(1, k + 1):
                 step(m, d)
@@ -127,50 +142,12 @@ def make_stepper(
         if irq and vz0 < 0.0:
             reach = 0.005 - 1.2 * vz0 * tick
             for i, a, p, r in feet:
-                if not contact[i] and p.item(2) - r - ground_at(p.item(0)) < reach:
+                if not contact.item(i) and p.item(2) - r - ground_at(p.item(0)) < reach:
                     return watch(a, reach)  # contact interrupt: watch the feet every step
         step(m, d, k)
         return k
 
     return advance
-
-
-def make_foot_tracker(
-    spec: RobotSpec,
-    i: int,
-    cfg: RolloutConfig,
-    contact: list[bool],
-    snapshot: Callable[..., Event],
-    record: Callable[[Event, str], None],
-) -> Callable[[float], None]:
-    """``track(t)``: foot ``i``'s touchdown/liftoff stream. A new contact state counts once
-    it persisted ``cfg.debounce`` (s); the event is stamped where it was first seen."""
-    foot = spec.feet[i]
-    item = spec.data.sensordata.item
-    adr, thr, debounce = foot.touch_adr, cfg.touch_threshold, cfg.debounce
-    pos = spec.data.xpos[foot.body]
-    tag = f":{foot.name}" if len(spec.feet) > 1 else ""
-    since: float | None = None
-    change: Event | None = None
-    label = ""
-
-    def track(t: float) -> None:
-        nonlocal since, change, label
-        # Python floats and bools (item): numpy scalars make every comparison slower.
-        touch = item(adr) > thr
-        if touch != contact[i]:
-            if since is None:
-                since = t
-                kind = "touchdown" if touch else "liftoff"
-                change, label = snapshot(kind, pos, foot.name), kind + tag
-            if t - since >= debounce:
-                contact[i] = touch
-                record(change, label)
-                since = None
-        else:
-            since = None
-
-    return track
 
 
 def geom_labels(m: mujoco.MjModel) -> list[str]:
@@ -259,35 +236,6 @@ def contact_views(d: mujoco.MjData) -> Callable[[int], ContactArrays]:
     return views
 
 
-def _each(trackers: list[Callable[[float], None]]) -> Callable[[float], None]:
-    def track_each(t: float) -> None:
-        for track in trackers:
-            track(t)
-
-    return track_each
-
-
-def make_hit_check(spec: RobotSpec, riser_normal: float) -> Callable[[int], str]:
-    """``hit(ncon)`` (called with ``d.ncon`` > 0): :func:`riser_hit`'s description or ''.
-    When one foot is the robot's only colliding part, the contact normals alone decide."""
-    views = contact_views(spec.data)
-    nonfoot = spec.nonfoot_collides
-    if nonfoot or len(spec.feet) > 1:
-        robot, foot = list(spec.robot_geom), list(spec.foot_geom)
-        labels = geom_labels(spec.model)
-
-        return lambda n_con: contacts_hit(views(n_con), robot, foot, riser_normal, nonfoot, labels)
-
-    def sole_hit(n_con: int) -> str:
-        fr = views(n_con).frame
-        nx = abs(fr.item(0)) if n_con == 1 else float(np.abs(fr[:, 0]).max())
-        if nx > riser_normal:
-            return f"the foot hit a riser or nosing (contact normal |n_x| = {nx:.2f})"
-        return ""
-
-    return sole_hit
-
-
 class Ending(NamedTuple):
     """How a run ends: ``status`` (one of ``STATUSES``) and ``message`` (why)."""
 
@@ -309,65 +257,54 @@ def divergence_message(warnings: np.ndarray, before: list[int], fault_injected: 
     return f"MuJoCo warned {', '.join(which) or 'and reset the state'}"
 
 
-def make_detector(
+def _detector_ids(spec: RobotSpec, warn0_sum: int) -> np.ndarray:
+    """:func:`~leg_sim.rollout_kernels.detect_period`'s integer ids for ``spec`` (its
+    ``I_*`` slots)."""
+    feet = [v for f in spec.feet for v in (f.touch_adr, f.body)]
+    pairs = spec.nonfoot_collides or len(spec.feet) > 1  # else one foot's normals decide
+    return np.array(
+        [spec.body, spec.body_vx_adr, spec.body_vz_adr, int(spec.nonfoot_collides), int(pairs),
+         *(int(w) for w in DIVERGENCE_WARNINGS), warn0_sum, len(spec.feet), *feet],
+        dtype=np.int64,
+    )  # fmt: skip
+
+
+def _detector_state(
+    spec: RobotSpec, cfg: RolloutConfig, highest: float, end_x: float | None, t_end: float
+) -> np.ndarray:
+    """:func:`~leg_sim.rollout_kernels.detect_period`'s float state at the start (``S_*``
+    slots): ``highest`` (m) the ground's highest sample, ``end_x`` (m) the course end or
+    None, ``t_end`` (s) the timeout."""
+    st = np.zeros(K.N_DETECT_STATE)
+    st[K.S_VZ] = spec.data.sensordata[spec.body_vz_adr]
+    st[K.S_THR], st[K.S_DEBOUNCE] = cfg.touch_threshold, cfg.debounce
+    st[K.S_RISER] = cfg.riser_normal
+    st[K.S_FALL_ABOVE] = highest + cfg.fall_height  # no fall possible above this body z
+    st[K.S_X_END] = math.inf if end_x is None else end_x
+    st[K.S_T_END] = t_end
+    return st
+
+
+def _make_tail(
     spec: RobotSpec,
     cfg: RolloutConfig,
-    contact: list[bool],
     ground: GroundLookup,
     end_x: float | None,
     t_end: float,
-    record: EventRecord,
-    fault_injected: bool = False,
-) -> Callable[[float, float, int], Ending | None]:
-    """``detect(t_before, t, calls)`` after the steps of control call number ``calls``
-    (from ``t_before`` to ``t``, s): record the events of this control period and return the
-    (status, message) that ends the run, or None to go on.
-
-    ``ground``: the sampled ground; ``end_x``: the course end (m, None: no end); ``t_end``:
-    the time (s) the run times out at. Order: divergence (MuJoCo reset the state, or a
-    divergence warning, polled every 8 calls), touchdown/liftoff per foot, apex (no foot
-    down, body vz crosses 0 downward), ``hit_riser``, ``fell``, ``completed``, ``timeout``.
-    """
-    d = spec.data
-    sd = d.sensordata
-    snapshot = make_snapshot(spec)
-    put = record.record
-    feet = range(len(spec.feet))
-    trackers = [make_foot_tracker(spec, i, cfg, contact, snapshot, put) for i in feet]
-    track_feet = trackers[0] if len(trackers) == 1 else _each(trackers)
-    hit_check = make_hit_check(spec, cfg.riser_normal)
-    ground_at = ground.at
-    x_end = float("inf") if end_x is None else end_x
+    put: Callable[[Event, str], None],
+    snapshot: Callable[..., Event],
+) -> Callable[[float], Ending | None]:
+    """``tail(t)``: whether the body fell (lower than ``cfg.fall_height`` above the sampled
+    ``ground`` under it), reached the course end ``end_x`` (m, None: none) or timed out (``t`` s at
+    least ``t_end``), in that order; records the event."""
     fall_height = cfg.fall_height
+    ground_at = ground.at
     fall_above = ground.highest + fall_height  # no fall possible above this body z
+    x_end = math.inf if end_x is None else end_x
     fell = f"the {spec.body_name} dropped below {fall_height:g} m above the ground"
-    body = d.xpos[spec.body]
-    vz_adr = spec.body_vz_adr
-    wnum = d.warning.number
-    w0, w1, w2, w3 = (int(w) for w in DIVERGENCE_WARNINGS)
-    warn0 = [int(wnum[w]) for w in (w0, w1, w2, w3)]
-    warn0_sum = sum(warn0)
-    vz_prev = float(sd[vz_adr])
-    item = sd.item
+    body = spec.data.xpos[spec.body]
 
-    def detect(t_before: float, t: float, calls: int) -> Ending | None:
-        nonlocal vz_prev
-        # MuJoCo resets the state after a bad-state warning (time jumps back).
-        if t < t_before or (
-            not calls & 7 and wnum[w0] + wnum[w1] + wnum[w2] + wnum[w3] != warn0_sum
-        ):
-            return Ending("diverged", divergence_message(wnum, warn0, fault_injected))
-        track_feet(t)
-        vz = item(vz_adr)
-        if vz_prev > 0.0 >= vz and True not in contact:
-            put(snapshot("apex"), "apex")
-        vz_prev = vz
-        n_con = d.ncon
-        if n_con:
-            hit = hit_check(n_con)
-            if hit:
-                put(snapshot("hit_riser"), "hit_riser")
-                return Ending("hit_riser", hit)
+    def tail(t: float) -> Ending | None:
         x, _, z = body.tolist()
         if z < fall_above and z - ground_at(x) < fall_height:
             put(snapshot("fell"), "fell")
@@ -379,5 +316,75 @@ def make_detector(
             put(snapshot("timeout"), "timeout")
             return Ending("timeout", f"max_time {cfg.max_time:g} s reached")
         return None
+
+    return tail
+
+
+def make_detector(
+    spec: RobotSpec,
+    cfg: RolloutConfig,
+    feet: np.ndarray,
+    ground: GroundLookup,
+    end_x: float | None,
+    t_end: float,
+    record: EventRecord,
+    fault_injected: bool = False,
+) -> Callable[[float, float, int], Ending | None]:
+    """``detect(t_before, t, calls)`` after the steps of control call number ``calls``
+    (from ``t_before`` to ``t``, s): record the events of this control period and return the
+    (status, message) that ends the run, or None to go on.
+
+    ``feet``: the foot trackers (:func:`foot_trackers`, updated); ``ground``: the sampled
+    ground; ``end_x``: the course end (m, None: no end); ``t_end``: the time (s) the run
+    times out at. Order: divergence (MuJoCo reset the state, or a divergence warning,
+    polled every 8 calls), touchdown/liftoff per foot (a new contact state counts once it
+    persisted ``cfg.debounce``; the event is stamped where it was first seen), apex (no
+    foot down, body vz crosses 0 downward), ``hit_riser``, ``fell``, ``completed``,
+    ``timeout``. The checks run compiled (:func:`~leg_sim.rollout_kernels.detect_period`);
+    the events and messages are made here.
+    """
+    d = spec.data
+    sd, xpos = d.sensordata, d.xpos
+    snapshot = make_snapshot(spec)
+    put = record.record
+    views = contact_views(d)
+    labels = geom_labels(spec.model)
+    tags = [(f.name, f":{f.name}" if len(spec.feet) > 1 else "") for f in spec.feet]
+    flags = zip(spec.robot_geom, spec.foot_geom, strict=True)
+    geoms = np.array([K.G_ROBOT * r + K.G_FOOT * f for r, f in flags], dtype=np.int8)
+    tail = _make_tail(spec, cfg, ground, end_x, t_end, put, snapshot)
+    wnum = d.warning.number
+    warn0 = [int(wnum[int(w)]) for w in DIVERGENCE_WARNINGS]
+    ids = _detector_ids(spec, sum(warn0))
+    st = _detector_state(spec, cfg, ground.highest, end_x, t_end)
+
+    def hit_message() -> str:
+        if st[K.S_HIT_KIND] == 1.0:
+            x = float(views(d.ncon).pos[int(st[K.S_HIT_CONTACT]), 0])
+            return f"{labels[int(st[K.S_HIT_VALUE])]} touched the terrain at x = {x:.2f} m"
+        nx = float(st[K.S_HIT_VALUE])
+        return f"the foot hit a riser or nosing (contact normal |n_x| = {nx:.2f})"
+
+    def events(code: int, t: float) -> Ending | None:
+        """The events and the ending of a period whose checks returned ``code``."""
+        if code & K.DIVERGED:
+            return Ending("diverged", divergence_message(wnum, warn0, fault_injected))
+        for i, (name, tag) in enumerate(tags):
+            if code >> i & 1:
+                row = feet[i].tolist()
+                kind = "touchdown" if row[K.F_CONTACT] else "liftoff"
+                put(Event(kind, *row[K.F_SNAP : K.F_SNAP + 6], name), kind + tag)
+        if code & K.APEX:
+            put(snapshot("apex"), "apex")
+        if code & K.HIT:
+            put(snapshot("hit_riser"), "hit_riser")
+            return Ending("hit_riser", hit_message())
+        return tail(t) if code & K.TAIL else None
+
+    def detect(t_before: float, t: float, calls: int) -> Ending | None:
+        con = views(d.ncon)
+        code = detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, con.geom,
+                             con.frame, geoms)  # fmt: skip
+        return events(code, t) if code else None
 
     return detect

@@ -11,6 +11,8 @@ rollout's: the command as one array) against it.
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 from leg_sim.drive_model import FF, KD, KP, POS, VEL
@@ -74,3 +76,122 @@ def meter_sample(buf, n, t, force, ids, qvel, dofs):
     for i in range(k):
         row[1 + i] = force[ids[i]]
         row[1 + k + i] = qvel[dofs[i]]
+
+
+#: :func:`detect_period`'s code: bit ``i`` (i < :data:`MAX_FEET`) when foot ``i``'s new
+#: contact state counted (its event is due), then these.
+MAX_FEET = 8
+APEX, HIT, TAIL, DIVERGED = 1 << 8, 1 << 9, 1 << 10, 1 << 11
+#: Columns of the per-foot tracker array: contact (1.0 down), a change pending (1.0), the
+#: time it was first seen (s), then the snapshot taken then: time, body x, body z, foot x,
+#: body vx, body vz (s, m, m/s).
+F_CONTACT, F_PENDING, F_SINCE, F_SNAP = 0, 1, 2, 3
+FOOT_COLUMNS = 9
+#: Slots of the detector's float state: body vz at the last call (m/s), the touch
+#: threshold (N), the debounce (s), the riser normal, the fall band's top (m), the course
+#: end x (m), the timeout (s), then what a hit was (1.0 a non-foot geom, 2.0 a riser or
+#: nosing) and its geom id or |n_x|, and the contact's index.
+S_VZ, S_THR, S_DEBOUNCE, S_RISER, S_FALL_ABOVE, S_X_END, S_T_END = 0, 1, 2, 3, 4, 5, 6
+S_HIT_KIND, S_HIT_VALUE, S_HIT_CONTACT = 7, 8, 9
+N_DETECT_STATE = 10
+#: Slots of the detector's integer ids: body id, body vx and vz sensordata addresses,
+#: whether a non-foot geom collides, whether the contact pairs decide (else the normals
+#: of a sole foot), the four divergence warnings, their counts' sum at the start, the
+#: number of feet, then per foot its touch address and body id.
+I_BODY, I_VX, I_VZ, I_NONFOOT, I_PAIRS, I_WARN, I_WARN_SUM, I_NFEET, I_FEET = (
+    0, 1, 2, 3, 4, 5, 9, 10, 11,
+)  # fmt: skip
+#: Per geom flag bits of :func:`detect_period`'s ``geoms``.
+G_ROBOT, G_FOOT = 1, 2
+
+
+@njit(cache=True)
+def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms):
+    """The event checks of one control period (:func:`leg_sim.rollout_events.make_detector`)
+    after its steps (``t_before`` to ``t``, s; ``calls``: the control call's number), on
+    MuJoCo's ``sensordata``, ``xpos``, warning counts ``wnum`` and the contacts' ``geom``
+    pairs and ``frame`` rows: the state reset or a divergence warning (every 8 calls),
+    then each foot's debounced touchdown/liftoff (``feet``: one row per foot, columns
+    ``F_*``, updated), the apex (no foot down, body vz crosses 0 downward), a hit (``geoms``:
+    per geom ``G_ROBOT | G_FOOT`` bits; what it was goes to ``st``'s ``S_HIT_*``) and
+    whether the body may have fallen, reached the end or timed out (``TAIL``: the caller
+    checks which). Returns the code (0: nothing to do); the arithmetic and the order of
+    the Python detector's."""
+    if t < t_before:
+        return DIVERGED
+    if not calls & 7:
+        w = ids[I_WARN]
+        total = wnum[w] + wnum[ids[I_WARN + 1]] + wnum[ids[I_WARN + 2]] + wnum[ids[I_WARN + 3]]
+        if total != ids[I_WARN_SUM]:
+            return DIVERGED
+    code = 0
+    body = ids[I_BODY]
+    vx_adr, vz_adr = ids[I_VX], ids[I_VZ]
+    nf = ids[I_NFEET]
+    thr, debounce = st[S_THR], st[S_DEBOUNCE]
+    down = False
+    for i in range(nf):
+        row = feet[i]
+        touch = sd[ids[I_FEET + 2 * i]] > thr
+        if touch != (row[F_CONTACT] != 0.0):
+            if row[F_PENDING] == 0.0:
+                row[F_PENDING] = 1.0
+                row[F_SINCE] = t
+                row[F_SNAP] = t
+                row[F_SNAP + 1] = xpos[body, 0]
+                row[F_SNAP + 2] = xpos[body, 2]
+                row[F_SNAP + 3] = xpos[ids[I_FEET + 2 * i + 1], 0]
+                row[F_SNAP + 4] = sd[vx_adr]
+                row[F_SNAP + 5] = sd[vz_adr]
+            if t - row[F_SINCE] >= debounce:
+                row[F_CONTACT] = 1.0 if touch else 0.0
+                row[F_PENDING] = 0.0
+                code |= 1 << i
+        else:
+            row[F_PENDING] = 0.0
+        if row[F_CONTACT] != 0.0:
+            down = True
+    vz = sd[vz_adr]
+    if st[S_VZ] > 0.0 >= vz and not down:
+        code |= APEX
+    st[S_VZ] = vz
+    if geom.shape[0] and _hit(geom, frame, geoms, ids, st):
+        return code | HIT
+    x, z = xpos[body, 0], xpos[body, 2]
+    if z < st[S_FALL_ABOVE] or x >= st[S_X_END] or t >= st[S_T_END]:
+        code |= TAIL
+    return code
+
+
+@njit(cache=True)
+def _hit(geom, frame, geoms, ids, st):  # pragma: no cover - compiled
+    """Whether a contact hits (:func:`leg_sim.rollout_events.contacts_hit`, or with one
+    colliding foot the normals alone); what it was goes to ``st``'s ``S_HIT_*``."""
+    riser = st[S_RISER]
+    if ids[I_PAIRS]:
+        nonfoot = ids[I_NONFOOT] != 0
+        for j in range(geom.shape[0]):
+            g0, g1 = geom[j, 0], geom[j, 1]
+            r0, r1 = geoms[g0] & G_ROBOT, geoms[g1] & G_ROBOT
+            if r0 == r1:
+                continue  # a self-contact or two world geoms
+            if nonfoot and not (geoms[g0] & G_FOOT or geoms[g1] & G_FOOT):
+                st[S_HIT_KIND], st[S_HIT_VALUE] = 1.0, g0 if r0 else g1
+                st[S_HIT_CONTACT] = j
+                return True
+            nx = abs(frame[j, 0])
+            if nx > riser:
+                st[S_HIT_KIND], st[S_HIT_VALUE], st[S_HIT_CONTACT] = 2.0, nx, j
+                return True
+        return False
+    nx = abs(frame[0, 0])
+    for j in range(1, geom.shape[0]):  # the largest |n_x|; NaN if any is (as numpy's max)
+        v = abs(frame[j, 0])
+        if v != v or nx != nx:
+            nx = math.nan
+        elif v > nx:
+            nx = v
+    if nx > riser:
+        st[S_HIT_KIND], st[S_HIT_VALUE], st[S_HIT_CONTACT] = 2.0, nx, 0
+        return True
+    return False

@@ -68,8 +68,9 @@ from leg_sim.leg_robot import LegIndex, leg_spec
 from leg_sim.log import LogWriter
 from leg_sim.model_ids import raw_model_data
 from leg_sim.robot_spec import RobotSpec
-from leg_sim.rollout_events import Ending, EventRecord, initial_contact, make_detector, make_stepper
+from leg_sim.rollout_events import Ending, EventRecord, foot_trackers, make_detector, make_stepper
 from leg_sim.rollout_io import Drives, Logger, make_drives, make_logger, make_sense
+from leg_sim.rollout_kernels import F_CONTACT
 from leg_sim.rollout_types import (  # noqa: F401  (re-exported: the public API)
     ACTUATORS,
     DIVERGENCE_WARNINGS,
@@ -148,13 +149,13 @@ def rollout(
     far = end_x if end_x is not None else start_x + _GROUND_OPEN_END
     ground = ground_lookup(height, start_x - _GROUND_MARGIN, far + _GROUND_MARGIN)
     record = EventRecord()
-    contact = initial_contact(spec, cfg)
+    feet = foot_trackers(spec, cfg)
     stages = _Stages(
         sense=make_sense(spec, cfg, height if known_course else None),
         drives=make_drives(spec),
-        advance=make_stepper(spec, cfg, contact, ground.at, fault),
+        advance=make_stepper(spec, cfg, feet[:, F_CONTACT], ground.at, fault),
         detect=make_detector(
-            spec, cfg, contact, ground, end_x, float(d.time) + cfg.max_time, record,
+            spec, cfg, feet, ground, end_x, float(d.time) + cfg.max_time, record,
             fault_injected=fault is not None,
         ),
     )  # fmt: skip
