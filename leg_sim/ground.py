@@ -39,10 +39,15 @@ def course_end(course: Any) -> float | None:
 
 class GroundLookup(NamedTuple):
     """``at(x)``: the sampled ground height (m) nearest to ``x``; ``highest``: the highest
-    sample (m)."""
+    sample (m); ``samples`` (m), ``x_lo`` (m, the first sample's x) and ``inv_dx`` (1/m):
+    the grid ``at`` reads, for a compiled look-up of the same sample
+    (:func:`leg_sim.rollout_kernels.ground_sample`)."""
 
     at: Callable[[float], float]
     highest: float
+    samples: np.ndarray
+    x_lo: float
+    inv_dx: float
 
 
 def ground_lookup(
@@ -60,4 +65,4 @@ def ground_lookup(
         i = int((x - x_lo) * inv + 0.5)
         return table[0 if i < 0 else (last if i > last else i)]
 
-    return GroundLookup(ground_at, max(table))
+    return GroundLookup(ground_at, max(table), np.array(table), x_lo, inv)

@@ -23,8 +23,6 @@ from leg_sim.robot_spec import RobotSpec
 from leg_sim.rollout_kernels import detect_period
 from leg_sim.rollout_types import DIVERGENCE_WARNINGS, Event, RolloutConfig
 
-Ground = Callable[[float], float]
-
 
 class EventRecord:
     """Every :class:`Event` of a run in order (``events``) and the log labels of those not
@@ -43,13 +41,14 @@ class EventRecord:
 def foot_trackers(spec: RobotSpec, cfg: RolloutConfig) -> np.ndarray:
     """The feet's tracker rows (:data:`leg_sim.rollout_kernels.FOOT_COLUMNS` columns, no
     change pending): ``F_CONTACT`` 1.0 where the foot's touch sensor reads more than
-    ``cfg.touch_threshold`` now."""
+    ``cfg.touch_threshold`` now; ``F_RADIUS`` the sole's radius (m)."""
     if len(spec.feet) > K.MAX_FEET:
         raise ValueError(f"the rollout tracks at most {K.MAX_FEET} feet.")
     sd = spec.data.sensordata
     feet = np.zeros((len(spec.feet), K.FOOT_COLUMNS))
     down = [sd[f.touch_adr] > cfg.touch_threshold for f in spec.feet]
     feet[:, K.F_CONTACT] = [1.0 if f else 0.0 for f in down]
+    feet[:, K.F_RADIUS] = [f.radius for f in spec.feet]
     return feet
 
 
@@ -81,7 +80,7 @@ def make_stepper(
     spec: RobotSpec,
     cfg: RolloutConfig,
     contact: np.ndarray,
-    ground_at: Ground,
+    near: list[int],
     fault: Callable[[mujoco.MjModel, mujoco.MjData], None] | None,
 ) -> Callable[[], int]:
     """``advance()``: run the physics steps up to the next control call and return how many.
@@ -89,18 +88,18 @@ def make_stepper(
     Normally one ``mj_step(m, d, control_substeps)``. Contact interrupt: while the body
     falls and a foot off the ground is within about one control period of it, one step at
     a time until that foot's force reaches ``interrupt_force`` (the controller is then
-    called early). With ``fault``, it is called before every step (steps one at a time).
-    ``contact``: per foot 1.0 while it is down (the trackers' ``F_CONTACT`` column).
+    called early). Which feet to watch is ``near[0]`` (a mask, one bit per foot), which the
+    detector leaves after each period (:func:`leg_sim.rollout_kernels.near_feet`). With
+    ``fault``, it is called before every step (steps one at a time) and the steps end at
+    the first foot off the ground (``contact``: per foot 1.0 while it is down, the
+    trackers' ``F_CONTACT`` column) whose force reaches the interrupt force.
     """
     m, d = spec.model, spec.data
     sd = d.sensordata
     step = mujoco.mj_step
     k = cfg.control_substeps
     irq = cfg.interrupt_force
-    tick = k * float(m.opt.timestep)
-    vz_adr = spec.body_vz_adr
-    item = sd.item  # a Python float: arithmetic on numpy scalars is slower
-    feet = [(i, f.touch_adr, d.xpos[f.body], f.radius) for i, f in enumerate(spec.feet)]
+    touch = [f.touch_adr for f in spec.feet]
 
     if fault is not None:
 
@@ -108,29 +107,26 @@ def make_stepper(
             for n in range(1, k + 1):
                 fault(m, d)
                 step(m, d)
-                if irq and any(not contact.item(i) and sd[a] >= irq for i, a, _, _ in feet):
+                if irq and any(not contact.item(i) and sd[a] >= irq for i, a in enumerate(touch)):
                     return n
             return k
 
         return advance_with_fault
 
-    many = len(feet) > 1
+    many = len(touch) > 1
 
-    def watch(a: int, reach: float) -> int:
-        """Step one at a time until the near foot's (``a``: its touch address) force, or
-        with several feet any near foot's, reaches the interrupt force."""
+    def watch(mask: int) -> int:
+        """Step one at a time until the near foot's force (with several feet: any near
+        foot's) reaches the interrupt force."""
         if many:
-            near = [
-                b
-                for i, b, p, r in feet
-                if not contact.item(i) and p[2] - r - ground_at(p[0]) < reach
-            ]
+            watched = [a for i, a in enumerate(touch) if mask >> i & 1]
             for n in range(1, k + 1):
                 step(m, d)
-                for b in near:
+                for b in watched:
                     if sd[b] >= irq:
                         return n
             return k
+        a = touch[0]
         for n in range(1, k + 1):
             step(m, d)
             if sd[a] >= irq:
@@ -138,12 +134,9 @@ def make_stepper(
         return k
 
     def advance() -> int:
-        vz0 = item(vz_adr)
-        if irq and vz0 < 0.0:
-            reach = 0.005 - 1.2 * vz0 * tick
-            for i, a, p, r in feet:
-                if not contact.item(i) and p.item(2) - r - ground_at(p.item(0)) < reach:
-                    return watch(a, reach)  # contact interrupt: watch the feet every step
+        mask = near[0]
+        if mask:
+            return watch(mask)  # contact interrupt: watch the feet every step
         step(m, d, k)
         return k
 
@@ -270,18 +263,21 @@ def _detector_ids(spec: RobotSpec, warn0_sum: int) -> np.ndarray:
 
 
 def _detector_state(
-    spec: RobotSpec, cfg: RolloutConfig, highest: float, end_x: float | None, t_end: float
+    spec: RobotSpec, cfg: RolloutConfig, ground: GroundLookup, end_x: float | None, t_end: float
 ) -> np.ndarray:
     """:func:`~leg_sim.rollout_kernels.detect_period`'s float state at the start (``S_*``
-    slots): ``highest`` (m) the ground's highest sample, ``end_x`` (m) the course end or
-    None, ``t_end`` (s) the timeout."""
+    slots): ``ground`` the sampled ground, ``end_x`` (m) the course end or None, ``t_end``
+    (s) the timeout."""
     st = np.zeros(K.N_DETECT_STATE)
     st[K.S_VZ] = spec.data.sensordata[spec.body_vz_adr]
     st[K.S_THR], st[K.S_DEBOUNCE] = cfg.touch_threshold, cfg.debounce
     st[K.S_RISER] = cfg.riser_normal
-    st[K.S_FALL_ABOVE] = highest + cfg.fall_height  # no fall possible above this body z
+    st[K.S_FALL_ABOVE] = ground.highest + cfg.fall_height  # no fall possible above this z
     st[K.S_X_END] = math.inf if end_x is None else end_x
     st[K.S_T_END] = t_end
+    st[K.S_IRQ] = cfg.interrupt_force
+    st[K.S_TICK] = cfg.control_substeps * float(spec.model.opt.timestep)
+    st[K.S_X_LO], st[K.S_INV_DX] = ground.x_lo, ground.inv_dx
     return st
 
 
@@ -328,6 +324,7 @@ def make_detector(
     end_x: float | None,
     t_end: float,
     record: EventRecord,
+    near: list[int],
     fault_injected: bool = False,
 ) -> Callable[[float, float, int], Ending | None]:
     """``detect(t_before, t, calls)`` after the steps of control call number ``calls``
@@ -336,12 +333,14 @@ def make_detector(
 
     ``feet``: the foot trackers (:func:`foot_trackers`, updated); ``ground``: the sampled
     ground; ``end_x``: the course end (m, None: no end); ``t_end``: the time (s) the run
-    times out at. Order: divergence (MuJoCo reset the state, or a divergence warning,
-    polled every 8 calls), touchdown/liftoff per foot (a new contact state counts once it
-    persisted ``cfg.debounce``; the event is stamped where it was first seen), apex (no
-    foot down, body vz crosses 0 downward), ``hit_riser``, ``fell``, ``completed``,
-    ``timeout``. The checks run compiled (:func:`~leg_sim.rollout_kernels.detect_period`);
-    the events and messages are made here.
+    times out at; ``near[0]``: set to the feet the next period's steps watch (the
+    stepper's, :func:`make_stepper`), now and after each period. Order: divergence
+    (MuJoCo reset the state, or a divergence warning, polled every 8 calls),
+    touchdown/liftoff per foot (a new contact state counts once it persisted
+    ``cfg.debounce``; the event is stamped where it was first seen), apex (no foot down,
+    body vz crosses 0 downward), ``hit_riser``, ``fell``, ``completed``, ``timeout``. The
+    checks run compiled (:func:`~leg_sim.rollout_kernels.detect_period`); the events and
+    messages are made here.
     """
     d = spec.data
     sd, xpos = d.sensordata, d.xpos
@@ -356,7 +355,7 @@ def make_detector(
     wnum = d.warning.number
     warn0 = [int(wnum[int(w)]) for w in DIVERGENCE_WARNINGS]
     ids = _detector_ids(spec, sum(warn0))
-    st = _detector_state(spec, cfg, ground.highest, end_x, t_end)
+    st = _detector_state(spec, cfg, ground, end_x, t_end)
 
     def hit_message() -> str:
         if st[K.S_HIT_KIND] == 1.0:
@@ -381,10 +380,15 @@ def make_detector(
             return Ending("hit_riser", hit_message())
         return tail(t) if code & K.TAIL else None
 
+    samples = ground.samples
+    near[0] = K.near_feet(sd, xpos, feet, st, ids, samples)
+    shift, mask = K.NEAR_SHIFT, K.EVENTS
+
     def detect(t_before: float, t: float, calls: int) -> Ending | None:
         con = views(d.ncon)
         code = detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, con.geom,
-                             con.frame, geoms)  # fmt: skip
-        return events(code, t) if code else None
+                             con.frame, geoms, samples)  # fmt: skip
+        near[0] = code >> shift
+        return events(code, t) if code & mask else None
 
     return detect

@@ -79,21 +79,27 @@ def meter_sample(buf, n, t, force, ids, qvel, dofs):
 
 
 #: :func:`detect_period`'s code: bit ``i`` (i < :data:`MAX_FEET`) when foot ``i``'s new
-#: contact state counted (its event is due), then these.
+#: contact state counted (its event is due), then these; :data:`EVENTS` masks them. Above
+#: them from bit :data:`NEAR_SHIFT`, per foot, whether the next steps watch it (the
+#: contact interrupt, :func:`near_feet`).
 MAX_FEET = 8
 APEX, HIT, TAIL, DIVERGED = 1 << 8, 1 << 9, 1 << 10, 1 << 11
+NEAR_SHIFT = 16
+EVENTS = (1 << NEAR_SHIFT) - 1
 #: Columns of the per-foot tracker array: contact (1.0 down), a change pending (1.0), the
 #: time it was first seen (s), then the snapshot taken then: time, body x, body z, foot x,
-#: body vx, body vz (s, m, m/s).
-F_CONTACT, F_PENDING, F_SINCE, F_SNAP = 0, 1, 2, 3
-FOOT_COLUMNS = 9
+#: body vx, body vz (s, m, m/s); the foot's sole radius (m).
+F_CONTACT, F_PENDING, F_SINCE, F_SNAP, F_RADIUS = 0, 1, 2, 3, 9
+FOOT_COLUMNS = 10
 #: Slots of the detector's float state: body vz at the last call (m/s), the touch
 #: threshold (N), the debounce (s), the riser normal, the fall band's top (m), the course
 #: end x (m), the timeout (s), then what a hit was (1.0 a non-foot geom, 2.0 a riser or
-#: nosing) and its geom id or |n_x|, and the contact's index.
+#: nosing) and its geom id or |n_x|, and the contact's index; the interrupt force (N),
+#: one control period (s), the sampled ground's first x (m) and 1 / its spacing (1/m).
 S_VZ, S_THR, S_DEBOUNCE, S_RISER, S_FALL_ABOVE, S_X_END, S_T_END = 0, 1, 2, 3, 4, 5, 6
 S_HIT_KIND, S_HIT_VALUE, S_HIT_CONTACT = 7, 8, 9
-N_DETECT_STATE = 10
+S_IRQ, S_TICK, S_X_LO, S_INV_DX = 10, 11, 12, 13
+N_DETECT_STATE = 14
 #: Slots of the detector's integer ids: body id, body vx and vz sensordata addresses,
 #: whether a non-foot geom collides, whether the contact pairs decide (else the normals
 #: of a sole foot), the four divergence warnings, their counts' sum at the start, the
@@ -106,7 +112,43 @@ G_ROBOT, G_FOOT = 1, 2
 
 
 @njit(cache=True)
-def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms):
+def ground_sample(samples, x_lo, inv_dx, x):  # pragma: no cover - compiled
+    """:meth:`leg_sim.ground.GroundLookup.at`: the sample (m) nearest to ``x`` (m), clamped
+    to the ends, found as the Python finds it (``int`` truncates toward zero); NaN for a
+    NaN ``x`` (where the Python raises)."""
+    u = (x - x_lo) * inv_dx + 0.5
+    if u != u:
+        return math.nan
+    last = samples.size - 1
+    if u < 0.0:
+        return samples[0]
+    if u >= last + 1:
+        return samples[last]
+    return samples[int(u)]
+
+
+@njit(cache=True)
+def near_feet(sd, xpos, feet, st, ids, samples):  # pragma: no cover - compiled
+    """The contact interrupt's test before a control period's steps
+    (:func:`leg_sim.rollout_events.make_stepper`): while the body falls (vz < 0) and the
+    interrupt is on, the mask of the feet off the ground whose sole is within about one
+    period's fall (``0.005 - 1.2 vz tick``, m) of the sampled ground; 0 otherwise."""
+    vz0 = sd[ids[I_VZ]]
+    if not (st[S_IRQ] != 0.0 and vz0 < 0.0):
+        return 0
+    reach = 0.005 - 1.2 * vz0 * st[S_TICK]
+    mask = 0
+    for i in range(ids[I_NFEET]):
+        if feet[i, F_CONTACT] == 0.0:
+            b = ids[I_FEET + 2 * i + 1]
+            g = ground_sample(samples, st[S_X_LO], st[S_INV_DX], xpos[b, 0])
+            if xpos[b, 2] - feet[i, F_RADIUS] - g < reach:
+                mask |= 1 << i
+    return mask
+
+
+@njit(cache=True)
+def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms, samples):
     """The event checks of one control period (:func:`leg_sim.rollout_events.make_detector`)
     after its steps (``t_before`` to ``t``, s; ``calls``: the control call's number), on
     MuJoCo's ``sensordata``, ``xpos``, warning counts ``wnum`` and the contacts' ``geom``
@@ -115,8 +157,9 @@ def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame
     ``F_*``, updated), the apex (no foot down, body vz crosses 0 downward), a hit (``geoms``:
     per geom ``G_ROBOT | G_FOOT`` bits; what it was goes to ``st``'s ``S_HIT_*``) and
     whether the body may have fallen, reached the end or timed out (``TAIL``: the caller
-    checks which). Returns the code (0: nothing to do); the arithmetic and the order of
-    the Python detector's."""
+    checks which); then the feet the next steps watch (:func:`near_feet` on ``samples``,
+    the sampled ground). Returns the code; the arithmetic and the order of the Python
+    detector's."""
     if t < t_before:
         return DIVERGED
     if not calls & 7:
@@ -160,7 +203,7 @@ def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame
     x, z = xpos[body, 0], xpos[body, 2]
     if z < st[S_FALL_ABOVE] or x >= st[S_X_END] or t >= st[S_T_END]:
         code |= TAIL
-    return code
+    return code | near_feet(sd, xpos, feet, st, ids, samples) << NEAR_SHIFT
 
 
 @njit(cache=True)

@@ -150,12 +150,13 @@ def rollout(
     ground = ground_lookup(height, start_x - _GROUND_MARGIN, far + _GROUND_MARGIN)
     record = EventRecord()
     feet = foot_trackers(spec, cfg)
+    near = [0]  # the feet the contact interrupt watches (one bit each), set by detect
     stages = _Stages(
         sense=make_sense(spec, cfg, height if known_course else None),
         drives=make_drives(spec),
-        advance=make_stepper(spec, cfg, feet[:, F_CONTACT], ground.at, fault),
+        advance=make_stepper(spec, cfg, feet[:, F_CONTACT], near, fault),
         detect=make_detector(
-            spec, cfg, feet, ground, end_x, float(d.time) + cfg.max_time, record,
+            spec, cfg, feet, ground, end_x, float(d.time) + cfg.max_time, record, near,
             fault_injected=fault is not None,
         ),
     )  # fmt: skip

@@ -25,11 +25,12 @@ def checked(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Every detect call runs compiled and as Python on copies; returns the codes seen."""
     codes: list[int] = []
 
-    def both(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms):
+    def both(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms, ground):
         feet_py, st_py = feet.copy(), st.copy()
         ref = compiled.py_func(t_before, t, calls, sd, xpos, wnum, feet_py, st_py, ids, geom,
-                               frame, geoms)  # fmt: skip
-        code = compiled(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms)
+                               frame, geoms, ground)  # fmt: skip
+        code = compiled(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame, geoms,
+                        ground)  # fmt: skip
         assert code == ref
         assert feet.tobytes() == feet_py.tobytes() and st.tobytes() == st_py.tobytes()
         codes.append(code)
@@ -91,11 +92,33 @@ def test_one_foots_normals_decide_as_numpys_max(normals: list[float]) -> None:
     ids = np.array([0, 1, 2, 0, 0, 0, 1, 2, 3, 0, 1, 0, 1], dtype=np.int64)
     feet = np.zeros((1, K.FOOT_COLUMNS))
     feet[0, K.F_CONTACT] = 1.0
+    ground = np.zeros(3)
     for fn in (compiled, compiled.py_func):
         st = np.zeros(K.N_DETECT_STATE)
         st[K.S_RISER], st[K.S_FALL_ABOVE], st[K.S_X_END], st[K.S_T_END] = 0.8, 0.5, 9.0, 9.0
-        code = fn(0.0, 0.005, 1, sd, xpos, wnum, feet.copy(), st, ids, geom, frame, geoms)
+        code = fn(0.0, 0.005, 1, sd, xpos, wnum, feet.copy(), st, ids, geom, frame, geoms, ground)
         worst = float(np.abs(frame[:, 0]).max())
         assert bool(code & K.HIT) == (worst > 0.8)
         if code & K.HIT:
             assert st[K.S_HIT_VALUE] == worst
+
+
+def test_the_compiled_ground_sample_is_the_lookups() -> None:
+    """Over a stairs course's sampled ground, at random points, half-way points between
+    samples and beyond both ends, the compiled look-up returns the same sample as
+    :meth:`GroundLookup.at`."""
+    from leg_sim.ground import ground_lookup
+
+    stairs = _course(
+        {"kind": "flat", "length": 1.0},
+        {"kind": "stairs", "rise": 0.17, "tread": 0.28, "count": 4},
+    )
+    g = ground_lookup(stairs.height, -0.5, 3.0)
+    rng = np.random.default_rng(0)
+    dx = 1.0 / g.inv_dx
+    xs = np.concatenate([rng.uniform(-2.0, 5.0, 2000), g.x_lo + dx * (np.arange(700) + 0.5)])
+    for fn in (K.ground_sample, K.ground_sample.py_func):
+        got = np.array([fn(g.samples, g.x_lo, g.inv_dx, x) for x in xs.tolist()])
+        want = np.array([g.at(x) for x in xs.tolist()])
+        assert got.tobytes() == want.tobytes()
+    assert np.isnan(K.ground_sample(g.samples, g.x_lo, g.inv_dx, np.nan))
