@@ -1,5 +1,5 @@
-"""The rollout loop's stages that watch the physics: step (with the contact interrupt) and
-detect events, for any :class:`leg_sim.robot_spec.RobotSpec`.
+"""The rollout loop's stage that watches the physics: detect events, for any
+:class:`leg_sim.robot_spec.RobotSpec` (the steps themselves: :mod:`leg_sim.rollout_stepper`).
 
 Contact state is one row per foot in an array shared by the stages (:func:`foot_trackers`;
 column ``F_CONTACT`` 1.0 while the foot is down): the detector's compiled checks
@@ -74,73 +74,6 @@ def make_snapshot(spec: RobotSpec) -> Callable[..., Event]:
         )
 
     return snapshot
-
-
-def make_stepper(
-    spec: RobotSpec,
-    cfg: RolloutConfig,
-    contact: np.ndarray,
-    near: list[int],
-    fault: Callable[[mujoco.MjModel, mujoco.MjData], None] | None,
-) -> Callable[[], int]:
-    """``advance()``: run the physics steps up to the next control call and return how many.
-
-    Normally one ``mj_step(m, d, control_substeps)``. Contact interrupt: while the body
-    falls and a foot off the ground is within about one control period of it, one step at
-    a time until that foot's force reaches ``interrupt_force`` (the controller is then
-    called early). Which feet to watch is ``near[0]`` (a mask, one bit per foot), which the
-    detector leaves after each period (:func:`leg_sim.rollout_kernels.near_feet`). With
-    ``fault``, it is called before every step (steps one at a time) and the steps end at
-    the first foot off the ground (``contact``: per foot 1.0 while it is down, the
-    trackers' ``F_CONTACT`` column) whose force reaches the interrupt force.
-    """
-    m, d = spec.model, spec.data
-    sd = d.sensordata
-    step = mujoco.mj_step
-    k = cfg.control_substeps
-    irq = cfg.interrupt_force
-    touch = [f.touch_adr for f in spec.feet]
-
-    if fault is not None:
-
-        def advance_with_fault() -> int:
-            for n in range(1, k + 1):
-                fault(m, d)
-                step(m, d)
-                if irq and any(not contact.item(i) and sd[a] >= irq for i, a in enumerate(touch)):
-                    return n
-            return k
-
-        return advance_with_fault
-
-    many = len(touch) > 1
-
-    def watch(mask: int) -> int:
-        """Step one at a time until the near foot's force (with several feet: any near
-        foot's) reaches the interrupt force."""
-        if many:
-            watched = [a for i, a in enumerate(touch) if mask >> i & 1]
-            for n in range(1, k + 1):
-                step(m, d)
-                for b in watched:
-                    if sd[b] >= irq:
-                        return n
-            return k
-        a = touch[0]
-        for n in range(1, k + 1):
-            step(m, d)
-            if sd[a] >= irq:
-                return n
-        return k
-
-    def advance() -> int:
-        mask = near[0]
-        if mask:
-            return watch(mask)  # contact interrupt: watch the feet every step
-        step(m, d, k)
-        return k
-
-    return advance
 
 
 def geom_labels(m: mujoco.MjModel) -> list[str]:
@@ -333,9 +266,9 @@ def make_detector(
 
     ``feet``: the foot trackers (:func:`foot_trackers`, updated); ``ground``: the sampled
     ground; ``end_x``: the course end (m, None: no end); ``t_end``: the time (s) the run
-    times out at; ``near[0]``: set to the feet the next period's steps watch (the
-    stepper's, :func:`make_stepper`), now and after each period. Order: divergence
-    (MuJoCo reset the state, or a divergence warning, polled every 8 calls),
+    times out at; ``near[0]``: set to the feet the next period's steps watch (for
+    :func:`leg_sim.rollout_stepper.make_stepper`), now and after each period. Order:
+    divergence (MuJoCo reset the state, or a divergence warning, polled every 8 calls),
     touchdown/liftoff per foot (a new contact state counts once it persisted
     ``cfg.debounce``; the event is stamped where it was first seen), apex (no foot down,
     body vz crosses 0 downward), ``hit_riser``, ``fell``, ``completed``, ``timeout``. The

@@ -130,7 +130,7 @@ def ground_sample(samples, x_lo, inv_dx, x):  # pragma: no cover - compiled
 @njit(cache=True)
 def near_feet(sd, xpos, feet, st, ids, samples):  # pragma: no cover - compiled
     """The contact interrupt's test before a control period's steps
-    (:func:`leg_sim.rollout_events.make_stepper`): while the body falls (vz < 0) and the
+    (:func:`leg_sim.rollout_stepper.make_stepper`): while the body falls (vz < 0) and the
     interrupt is on, the mask of the feet off the ground whose sole is within about one
     period's fall (``0.005 - 1.2 vz tick``, m) of the sampled ground; 0 otherwise."""
     vz0 = sd[ids[I_VZ]]

@@ -2,10 +2,11 @@
 
 One loop for any robot: each control period it runs the stages sense -> the
 controller's ``act`` -> actuate -> log -> step -> detect events (built by
-:mod:`leg_sim.rollout_io` and :mod:`leg_sim.rollout_events`). What is particular to a
-robot (its observation, feet, non-foot geoms, drives, log columns) comes from its
-Physics class as a :class:`leg_sim.robot_spec.RobotSpec` (``physics.rollout_spec()``;
-the jointed leg's ``LegPhysics`` supplies one), never from branches in the loop.
+:mod:`leg_sim.rollout_io`, :mod:`leg_sim.rollout_stepper` and
+:mod:`leg_sim.rollout_events`). What is particular to a robot (its observation, feet,
+non-foot geoms, drives, log columns) comes from its Physics class as a
+:class:`leg_sim.robot_spec.RobotSpec` (``physics.rollout_spec()``; the jointed leg's
+``LegPhysics`` supplies one), never from branches in the loop.
 
 Any object with ``reset(observation)`` and ``act(observation)`` is a controller
 (:class:`Controller`). ``act`` returns either
@@ -68,9 +69,10 @@ from leg_sim.leg_robot import LegIndex, leg_spec
 from leg_sim.log import LogWriter
 from leg_sim.model_ids import raw_model_data
 from leg_sim.robot_spec import RobotSpec
-from leg_sim.rollout_events import Ending, EventRecord, foot_trackers, make_detector, make_stepper
+from leg_sim.rollout_events import Ending, EventRecord, foot_trackers, make_detector
 from leg_sim.rollout_io import Drives, Logger, make_drives, make_logger, make_sense
 from leg_sim.rollout_kernels import F_CONTACT
+from leg_sim.rollout_stepper import make_stepper
 from leg_sim.rollout_types import (  # noqa: F401  (re-exported: the public API)
     ACTUATORS,
     DIVERGENCE_WARNINGS,
