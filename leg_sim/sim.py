@@ -63,6 +63,7 @@ from typing import Any, NamedTuple
 import mujoco
 import numpy as np
 
+from leg_sim.blas import one_blas_thread
 from leg_sim.drive_energy import Meter, make_meter
 from leg_sim.ground import course_end, course_height, ground_lookup
 from leg_sim.leg_robot import LegIndex, leg_spec
@@ -197,7 +198,13 @@ def rollout(
     return res
 
 
-def _run(
+def _run(*args) -> _Outcome:
+    """:func:`_loop` with one BLAS thread for the controllers' small solves (leg_sim.blas)."""
+    with one_blas_thread():
+        return _loop(*args)
+
+
+def _loop(
     spec: RobotSpec,
     controller: Controller,
     stages: _Stages,

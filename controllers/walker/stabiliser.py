@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from leg_sim.blas import one_blas_thread
 from leg_sim.physics import MODELS_DIR
 
 #: The stored return map of the default walking gait.
@@ -145,7 +146,8 @@ def lqr_gain(rmap: ReturnMap) -> np.ndarray:
     a, b = rmap.state_jacobian, rmap.input_jacobian
     q = np.diag(1.0 / STATE_SCALE**2)
     r = INPUT_COST * np.diag(1.0 / INPUT_SCALE**2)
-    p = solve_discrete_are(a, b, q, r)
+    with one_blas_thread():  # a 3-state DARE: threads only spin afterwards
+        p = solve_discrete_are(a, b, q, r)
     return np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
 
 
