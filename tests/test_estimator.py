@@ -345,7 +345,7 @@ def test_the_compiled_centre_of_mass_is_its_python_arithmetic_bit_for_bit():
     from controllers.hopper.kinematics_kernels import com_state
     from leg_sim.physics import build_scene, leg_params
 
-    design = LegKinematics(leg_params(build_scene("flat")))._design
+    design = LegKinematics(leg_params(build_scene("flat"))).design
     rng = np.random.default_rng(8)
     for _ in range(2000):
         q = np.array([1.5, 0.02, 1.5, 0.02]) * rng.uniform(-1.0, 1.0, 4)

@@ -4,6 +4,7 @@ of a flight. Units: rad, N, N m, m."""
 
 from __future__ import annotations
 
+from controllers.hopper import fold_kernels
 from leg_sim.sim import JointCommand
 
 
@@ -40,19 +41,23 @@ def fold_clear(terrain_map, kinematics, g, o) -> bool:
     """May the knee fold? Folding swings the foot back: with a known course
     (``terrain_map``, None: blind), wait until the sole (from ``kinematics`` and the
     observation ``o``) is above the terrain behind it (a riser behind the foot on the way
-    down), by the gains' ``g`` leg clearance."""
+    down: the highest ground just before the edges within the shank's length behind the
+    sole), by the gains' ``g`` leg clearance (compiled:
+    :func:`controllers.hopper.fold_kernels.fold_clear`)."""
     if terrain_map is None or terrain_map.edges.size == 0:
         return True
-    fx, fz = kinematics.foot_xz(o)
-    top = terrain_map.highest_before_edges(fx - kinematics.leg.lower_length, fx)
-    return fz > top + g.leg_clearance
+    return fold_kernels.fold_clear(
+        o.joint_pos, o.body_pos, kinematics.design, terrain_map.edges, terrain_map.sides,
+        g.leg_clearance,
+    )  # fmt: skip
 
 
 def fold_for(terrain_map, g, x: float) -> float:
     """Knee fold (rad) for the flight after a liftoff at hip ``x`` (m): the full fold with a
-    rise up to 1 m ahead or a stair edge within 0.3 m, the small level fold elsewhere."""
-    if terrain_map is not None and (
-        terrain_map.edge_within(x, 0.3) or terrain_map.rise_ahead(x, 1.0)
+    rise up to 1 m ahead or a stair edge within 0.3 m, the small level fold elsewhere
+    (compiled: :func:`controllers.hopper.fold_kernels.fold_for`)."""
+    if terrain_map is not None and fold_kernels.fold_for(
+        terrain_map.edges, terrain_map.sides, float(x), 0.3, 1.0
     ):
         return g.fold_angle
     return g.fold_angle_level

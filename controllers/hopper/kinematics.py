@@ -40,8 +40,9 @@ class LegKinematics:
         #: Hip minus CoM height (m) with the straight leg vertical: the template's point
         #: mass is the hip, its flight is the CoM's, so apex heights are CoM + this offset.
         self.hip_offset = (mk * leg.upper_length + mf * (leg.l0 - leg.foot_radius)) / (mh + mk + mf)
-        #: What :meth:`com` needs: upper, lower length, foot radius (m), the masses (kg).
-        self._design = np.array(
+        #: What :meth:`com` (and the fold check) needs: upper, lower length, foot radius
+        #: (m), the masses (kg).
+        self.design = np.array(
             [leg.upper_length, leg.lower_length, leg.foot_radius, mh, mk, mf], dtype=float
         )
 
@@ -68,4 +69,4 @@ class LegKinematics:
         centre (m3), as the leg's design places them (LegParams); the arithmetic is the
         compiled :func:`controllers.hopper.kinematics_kernels.com_state`.
         """
-        return com_state(o.joint_pos, o.joint_vel, o.body_pos, o.body_vel, self._design)
+        return com_state(o.joint_pos, o.joint_vel, o.body_pos, o.body_vel, self.design)
