@@ -353,3 +353,41 @@ def test_the_compiled_centre_of_mass_is_its_python_arithmetic_bit_for_bit():
         got = com_state(q, dq, body, vel, design)
         want = com_state.py_func(q, dq, body, vel, design)
         assert np.array(got).tobytes() == np.array(want).tobytes()
+
+
+def test_the_imu_kernels_are_the_filter_steps_of_the_readings_python_arithmetic():
+    """imu_predict and imu_step (the IMU's reading passed as its array) against predict
+    and filter_step called with the inputs the estimator formed in Python (``az - g``,
+    the bias walk's ``qb dt``), bit for bit, with and without a period; and against their
+    ``py_func``."""
+    from controllers.hopper import estimator_kernels as kernels
+
+    rng = np.random.default_rng(6)
+    lengths = np.array([0.5, 0.52, 0.03])
+    rm = np.diag([2.25e-6, 2.25e-6, 4e-4, 4e-4])
+    g, qb_rate = 9.81, 1e-8
+    for k in range(24):
+        a = rng.standard_normal((8, 8))
+        cov0, state0 = a @ a.T + 8 * np.eye(8), rng.standard_normal(8)
+        q, dq = 0.1 * rng.standard_normal(4), rng.standard_normal(4)
+        dt = 0.0 if k % 4 == 3 else float(rng.uniform(0.001, 0.006))
+        accel = rng.standard_normal(2) * 3.0 + np.array([0.0, g])
+        ax, az = accel.tolist()
+        psi0 = float(rng.standard_normal())
+        want_s, want_c = state0.copy(), cov0.copy()
+        if dt > 0.0:
+            kernels.predict(want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt)
+        for f in (kernels.imu_predict, kernels.imu_predict.py_func):
+            got_s, got_c = state0.copy(), cov0.copy()
+            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate)
+            assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
+        want_s, want_c, want_y = state0.copy(), cov0.copy(), np.zeros(4)
+        kernels.filter_step(
+            want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt, True, q, dq, lengths, psi0,
+            want_y, rm,
+        )  # fmt: skip
+        for f in (kernels.imu_step, kernels.imu_step.py_func):
+            got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
+            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate, q, dq, lengths, psi0, got_y, rm)
+            assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
+            assert got_y.tobytes() == want_y.tobytes()

@@ -134,39 +134,42 @@ class HipEstimator:
 
     def update(self, o) -> None:
         """Predict to ``o.time`` with the IMU, then measure when the foot is down (in
-        stance one compiled call, :func:`~controllers.hopper.estimator_kernels.filter_step`,
-        unless the foot is pinned on this call)."""
-        ax, az = o.accel.tolist()  # the IMU's x and z; its z less gravity below
+        stance one compiled call, :func:`~controllers.hopper.estimator_kernels.imu_step`,
+        unless the foot is pinned on this call).
+
+        The foot is down from a touch force above ``touch_on`` until it drops below
+        ``touch_off`` once measured; it is pinned (measured) ``settle`` after it came
+        down, and a force below ``touch_on`` before that was a brush."""
         t = float(o.time)
         dt = t - self._t
-        qa = self._qa[self.stance]  # the process noise of the phase the period was in
+        stance = self.stance
+        qa = self._qa[stance]  # the process noise of the phase the period was in
         self._t = t
         tn = self.tuning
         f = o.foot_force
-        pinned = False  # the foot is pinned on this call (its x joins the state)
-        if self._touch_time is not None:  # foot down: measure once it has settled
-            if f < tn.touch_off and self.stance:
-                self._touch_time = None
-                self.stance = False
-            elif not self.stance and t - self._touch_time >= tn.settle:
-                self.stance = pinned = True
-        elif f > tn.touch_on:
-            self._touch_time = t
-        if self._touch_time is not None and not self.stance and f < tn.touch_on:
-            self._touch_time = None  # a brush, not a stance
-        if pinned:  # the prediction, the foot joining the state, its measurement
-            if dt > 0.0:
-                kernels.predict(self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt)
+        touch = self._touch_time
+        if touch is None:  # (not in stance)
+            if f > tn.touch_on:
+                self._touch_time = t
+        elif stance:
+            if not f < tn.touch_off:  # (a NaN force stays in stance)
+                kernels.imu_step(
+                    self.state, self.cov, dt, o.accel, self.g, qa, self._qb,
+                    o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
+                )  # fmt: skip
+                return
+            self._touch_time = None
+            self.stance = False
+        elif t - touch >= tn.settle:  # pinned: the prediction, the foot joining the state,
+            self.stance = True  # its measurement
+            kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb)
             self._touchdown(o)
             self._measure(o)
             return
-        if self.stance:
-            kernels.filter_step(
-                self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt, True,
-                o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
-            )  # fmt: skip
-        elif dt > 0.0:  # flight: the prediction alone (fewer arguments to pass)
-            kernels.predict(self.state, self.cov, dt, ax, az - self.g, qa, self._qb * dt)
+        elif f < tn.touch_on:
+            self._touch_time = None  # a brush, not a stance
+        # flight: the prediction alone (fewer arguments to pass)
+        kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb)
 
     def _touchdown(self, o) -> None:
         """Pin the foot centre: it joins the state as the hip's position plus f(q), as

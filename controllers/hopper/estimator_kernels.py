@@ -5,12 +5,15 @@ spends its time in array calls (~25 us a control call), these take ~2 us.
 compiled call (the Python arithmetic it replaced, in the same order: the same bits), and
 updates with :func:`stance_update`, :func:`measure` for that measurement's H with the
 products by H written out (~1 us less a stance call, the same bits);
-:func:`filter_step` is a stance call's prediction and measurement in one call.
+:func:`filter_step` is a stance call's prediction and measurement in one call;
+:func:`imu_predict` and :func:`imu_step` take the IMU's reading as its array and form
+the prediction's inputs from it (the Python arithmetic they replaced, in the same order).
 
 State order: hip x, z, vx, vz; accelerometer bias x, z; stance foot centre x, z. Units:
 m, m/s, m/s^2, s. ``tests/test_estimator.py`` checks :func:`predict` and :func:`measure`
 against the filter's matrix equations written out in NumPy, :func:`stance_measure`
-against :func:`measure` and :func:`filter_step` against its two steps, bit for bit.
+against :func:`measure`, :func:`filter_step` against its two steps and :func:`imu_step`
+and :func:`imu_predict` against :func:`filter_step` and :func:`predict`, bit for bit.
 """
 
 from __future__ import annotations
@@ -159,3 +162,24 @@ def filter_step(
         predict(state, cov, dt, ax, az, qa, qb)
     if stance:
         stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, r)
+
+
+@njit(cache=True)
+def imu_predict(state, cov, dt, accel, g, qa, qb_rate):  # pragma: no cover - compiled
+    """:func:`predict` when ``dt`` > 0 (s) from the IMU's reading ``accel`` (x, z specific
+    force, m/s^2), gravity ``g`` (m/s^2) taken from its z and the bias random walk's
+    variance ``qb_rate`` (per s) over ``dt``."""
+    if dt > 0.0:
+        predict(state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt)
+
+
+@njit(cache=True)
+def imu_step(
+    state, cov, dt, accel, g, qa, qb_rate, joint_pos, joint_vel, lengths, psi0, y, r
+):  # pragma: no cover - compiled
+    """A stance call's :func:`filter_step` from the IMU's reading (:func:`imu_predict`'s
+    arguments), the stance measurement's after them."""
+    filter_step(
+        state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt, True,
+        joint_pos, joint_vel, lengths, psi0, y, r,
+    )  # fmt: skip
