@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from leg_sim.sensing_kernel import sense_step
+from leg_sim.sensing_kernel import pack_layout, sense_call
 
 #: Control calls per block of pre-drawn sensor noise (the rollout's sense stages).
 NOISE_BLOCK = 512
@@ -184,29 +184,24 @@ def make_imu_sense(
     if len(gravity) != acc.stop - acc.start:
         raise ValueError("gravity needs one component per accelerometer axis.")
     g_axes = np.asarray(gravity, dtype=float)
-    last_v = np.zeros(vel.stop - vel.start)
-    last_t: float | None = None
-    acc_span = np.array([acc.start, acc.stop], dtype=np.intp)
-    vel_span = np.array([vel.start, vel.stop], dtype=np.intp)
     run_table = np.array(quantised, dtype=np.intp).reshape(-1, 2)
     pitch = _pitch_index(layout.noise, acc)
 
     # A one-foot robot's force comes back from the kernel, clamped; several are set here.
     single = scalars[0][0] if len(scalars) == 1 else None
     force_i = scalars[0][1] if single is not None else -1
+    # The layout, the last call's time and velocities, in the kernel's two arrays.
+    ints, reals = pack_layout(
+        adr, (acc.start, acc.stop), (vel.start, vel.stop), run_table, lsb, g_axes, pitch, force_i
+    )
 
     def sense_imu(t: float) -> Any:
-        nonlocal block, row, last_t
+        nonlocal block, row
         obs.time = t
         if row >= NOISE_BLOCK:
             block = rng.standard_normal((NOISE_BLOCK, adr.size)) * sd + bias
             row = 0
-        dt = t - last_t if last_t is not None and t > last_t else 0.0
-        f = sense_step(
-            sensordata, adr, gather, acc_span, vel_span, last_v, dt, g_axes, block, row,
-            run_table, lsb, pitch, force_i,
-        )  # fmt: skip
-        last_t = t
+        f = sense_call(sensordata, gather, block, row, t, ints, reals)
         row += 1
         if single is not None:
             setattr(obs, single, f)

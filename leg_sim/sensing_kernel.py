@@ -7,7 +7,9 @@ noise row, quantise. The same floating-point operations in the same order as the
 stages they replaced (the logs are bit-identical); the IMU stage's in ~1 us instead of ~8.
 A pitching torso's IMU (the biped's) reads in the torso's frame: the stage rotates the
 world-frame period mean by the simulator's pitch, which stays in the gather and is not
-shown to the controller.
+shown to the controller. :func:`sense_call` is :func:`sense_step` with its layout packed
+in two arrays (:func:`pack_layout`) and the period since the last call kept there: five
+arrays fewer to pass a control call.
 
 Units: those of the sensors (rad, m, m/s, m/s^2, rad/s, N).
 """
@@ -16,7 +18,28 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+
+#: ``ints`` header entries of :func:`pack_layout` (then ``adr``, then the runs' bounds).
+N_ADR, ACC0, ACC1, VEL0, VEL1, PITCH, FORCE, N_RUNS = range(8)
+HEADER = 8
+#: ``reals`` entries: the last call's time (NaN before the first), then gravity along the
+#: accelerometer axes, the lsb of every entry, the last velocities.
+LAST_T = 0
+
+
+def pack_layout(adr, acc, vel, runs, lsb, g_axes, pitch: int, force: int):
+    """(``ints``, ``reals``) of :func:`sense_call` from :func:`sense_step`'s layout
+    arguments (``last_v`` starts at 0, the last time at NaN: the first call's period is 0)."""
+    runs = np.asarray(runs, dtype=np.int64).reshape(-1, 2)
+    head = [len(adr), acc[0], acc[1], vel[0], vel[1], pitch, force, runs.shape[0]]
+    ints = np.concatenate([np.array(head, dtype=np.int64), np.asarray(adr, dtype=np.int64),
+                           runs.ravel()])  # fmt: skip
+    n_acc = int(acc[1] - acc[0])
+    reals = np.concatenate([[np.nan], np.asarray(g_axes, dtype=float),
+                            np.asarray(lsb, dtype=float), np.zeros(n_acc)])  # fmt: skip
+    return ints, reals
 
 
 @njit(cache=True)
@@ -56,6 +79,27 @@ def sense_step(
         return 0.0
     f = gather[force]
     return f if f > 0.0 else 0.0
+
+
+@njit(cache=True)
+def sense_call(sensordata, gather, noise, row, t, ints, reals):  # pragma: no cover - compiled
+    """:func:`sense_step` at time ``t`` (s) over the layout ``ints``/``reals``
+    (:func:`pack_layout`): its period is ``t`` less the last call's time where ``t`` is
+    later (else 0), and ``t`` becomes the last call's time."""
+    n = ints[N_ADR]
+    n_acc = ints[ACC1] - ints[ACC0]
+    last_t = reals[LAST_T]
+    dt = t - last_t if t > last_t else 0.0
+    reals[LAST_T] = t
+    g_axes = reals[1 : 1 + n_acc]
+    lsb = reals[1 + n_acc : 1 + n_acc + n]
+    last_v = reals[1 + n_acc + n : 1 + 2 * n_acc + n]
+    adr = ints[HEADER : HEADER + n]
+    runs = ints[HEADER + n : HEADER + n + 2 * ints[N_RUNS]].reshape((ints[N_RUNS], 2))
+    return sense_step(
+        sensordata, adr, gather, ints[ACC0 : ACC1 + 1], ints[VEL0 : VEL1 + 1], last_v, dt,
+        g_axes, noise, row, runs, lsb, ints[PITCH], ints[FORCE],
+    )  # fmt: skip
 
 
 @njit(cache=True)

@@ -146,3 +146,36 @@ def test_sense_step_compiled_is_its_python_source_bit_for_bit() -> None:
             out[name] = trace
         assert out["compiled"] == out["python"]
         assert [t[2] for t in out["compiled"]][:3] == [np.float64(0.0).tobytes()] * 3
+
+
+def test_sense_call_is_sense_step_over_its_packed_layout_bit_for_bit() -> None:
+    """The packed IMU stage's kernel (the layout in two arrays, the period kept there)
+    against sense_step given the period the stage formed in Python (``t - last_t`` when
+    later, 0 on the first call and when time does not advance), over a run of calls;
+    and its ``py_func``."""
+    from leg_sim.sensing_kernel import pack_layout, sense_call, sense_step
+
+    rng = np.random.default_rng(5)
+    adr = rng.permutation(20)[:12].astype(np.intp)
+    acc, vel = np.array([2, 4], dtype=np.intp), np.array([4, 6], dtype=np.intp)
+    runs, lsb = np.array([[0, 4], [8, 10]], dtype=np.intp), np.full(12, 1e-3)
+    lsb[[4, 5, 6, 7, 10, 11]] = 0.0
+    g_axes = np.array([0.0, -9.81])
+    noise = rng.normal(size=(7, 12)) * 0.01
+    frames = rng.normal(size=(7, 20)) * 5.0
+    times = [0.0, 0.005, 0.005, 0.0125, 0.01, 0.02, 0.025]  # repeated, then backwards
+    for pitch, force in ((-1, 7), (6, 7), (-1, -1)):
+        want_g, want_v, last_t, want = np.zeros(12), np.zeros(2), None, []
+        for row, (t, sensordata) in enumerate(zip(times, frames, strict=True)):
+            dt = t - last_t if last_t is not None and t > last_t else 0.0
+            f = sense_step(sensordata, adr, want_g, acc, vel, want_v, dt, g_axes, noise, row,
+                           runs, lsb, pitch, force)  # fmt: skip
+            last_t = t
+            want.append((want_g.tobytes(), want_v.tobytes(), np.float64(f).tobytes()))
+        for fn in (sense_call, sense_call.py_func):
+            ints, reals = pack_layout(adr, acc, vel, runs, lsb, g_axes, pitch, force)
+            gather, got = np.zeros(12), []
+            for row, (t, sensordata) in enumerate(zip(times, frames, strict=True)):
+                f = fn(sensordata, gather, noise, row, t, ints, reals)
+                got.append((gather.tobytes(), reals[-2:].tobytes(), np.float64(f).tobytes()))
+            assert got == want
