@@ -26,6 +26,7 @@ def bare_replay_rate(
     nstep: int = 1,
     clock=time.process_time,
     drives: tuple[str, ...] | None = None,
+    sensor_period: int = 0,
 ) -> float:
     """Physics steps/s of bare ``mj_step`` over the closed loop's own states.
 
@@ -33,7 +34,10 @@ def bare_replay_rate(
     ``drives`` (actuator names; default the leg's) as plain motor controls, then
     ``steps_per_row`` steps run (``nstep`` per ``mj_step`` call); only the stepping is
     timed (``clock``: process CPU time by default, which a busy machine disturbs less than
-    wall time), so both runs step the same contact situations.
+    wall time), so both runs step the same contact situations. ``sensor_period`` > 0:
+    the sensors are computed on every ``sensor_period``-th step only (``mjDSBL_SENSOR``
+    over the others), as the rollout computes them on each control period's last step
+    (``leg_sim.rollout_stepper``): the like-for-like physics cost of the loop's steps.
     """
     d = mujoco.MjData(model)
     from leg_sim.drive_model import plain_force_controls
@@ -57,7 +61,9 @@ def bare_replay_rate(
         d.qvel[:] = v
         d.ctrl[where] = f / div
         t0 = clock()
-        if nstep == 1:
+        if sensor_period > 0:
+            _sensor_skip_steps(model, d, calls, sensor_period)
+        elif nstep == 1:
             for _ in range(calls):
                 mujoco.mj_step(model, d)
         else:
@@ -66,6 +72,23 @@ def bare_replay_rate(
         total += clock() - t0
         n += calls * nstep
     return n / total
+
+
+def _sensor_skip_steps(model: mujoco.MjModel, d: mujoco.MjData, steps: int, k: int) -> None:
+    """``steps`` single ``mj_step`` calls, the sensors off on all but every ``k``-th (the
+    flags set once per ``k`` steps, as the rollout's stepper sets them)."""
+    opt = model.opt
+    flags = int(opt.disableflags)
+    off = flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    step = mujoco.mj_step
+    for _ in range(steps // k):
+        opt.disableflags = off
+        for _ in range(k - 1):
+            step(model, d)
+        opt.disableflags = flags
+        step(model, d)
+    for _ in range(steps % k):
+        step(model, d)
 
 
 def measure(
@@ -81,7 +104,8 @@ def measure(
 
     cfg = RolloutConfig()
     hop(course, speed=speed, max_time=1.0, estimator=estimator)  # warm-up: caches, imports
-    rates: dict[str, list[float]] = {k: [] for k in ("closed", "logged", "bare", "batched", "wall")}
+    keys = ("closed", "logged", "bare", "batched", "wall", "bare_skip")
+    rates: dict[str, list[float]] = {k: [] for k in keys}
     rows_k = cfg.control_substeps * cfg.log_every
     first = None
     for rep in range(repeats):  # interleaved, best of n: robust to a busy machine
@@ -101,6 +125,8 @@ def measure(
         rates["logged"].append(run.result.steps / run.result.cpu_time)
         rates["bare"].append(bare_replay_rate(m, log, rows_k, nstep=1))
         rates["batched"].append(bare_replay_rate(m, log, rows_k, nstep=rows_k))
+        k = cfg.control_substeps
+        rates["bare_skip"].append(bare_replay_rate(m, log, rows_k, sensor_period=k))
     best = {k: max(v) for k, v in rates.items()}
     res = first.result
     closed, bare = best["closed"], best["bare"]
@@ -120,6 +146,9 @@ def measure(
             c / b for c, b in zip(rates["closed"], rates["bare"], strict=True)
         ],
         "closed_loop_ratio_vs_batched": closed / best["batched"],
+        # Against bare steps that skip the sensors as the loop does (like for like).
+        "bare_mj_step_sensor_skip_per_s": best["bare_skip"],
+        "closed_loop_ratio_vs_sensor_skip": closed / best["bare_skip"],
         "real_time_factor": closed * res.timestep,
         "real_time_factor_wall": best["wall"] * res.timestep,
         "repeats": repeats,
@@ -139,7 +168,8 @@ def _report(r: dict) -> None:
         f"{r['closed_loop_ratio']:.2f} (target >= 0.80; per repeat {min(per):.2f}-"
         f"{max(per):.2f}, median {float(np.median(per)):.2f}); with the CSV log "
         f"{r['closed_loop_logged_ratio']:.2f}; vs bare mj_step(nstep=50) "
-        f"{r['closed_loop_ratio_vs_batched']:.2f}; real-time factor "
+        f"{r['closed_loop_ratio_vs_batched']:.2f}; vs bare steps skipping the sensors as "
+        f"the loop does {r['closed_loop_ratio_vs_sensor_skip']:.2f}; real-time factor "
         f"{r['real_time_factor']:.1f} (CPU time; {r['real_time_factor_wall']:.1f} by wall "
         f"clock; best of {r['repeats']} interleaved runs); controller at "
         f"{r['control_rate_hz']:g} Hz, servos and physics at {r['physics_rate_hz']:g} Hz",

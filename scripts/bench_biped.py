@@ -35,7 +35,7 @@ def main(argv=None) -> dict:
     cfg = RolloutConfig()
     rows_k = cfg.control_substeps * cfg.log_every
     walk(None, max_time=1.0)  # warm-up
-    closed, bare = [], []
+    closed, bare, bare_skip = [], [], []
     for _ in range(args.repeats):
         plain = walk(None, max_time=args.time)
         with tempfile.TemporaryDirectory() as tmp:
@@ -44,12 +44,17 @@ def main(argv=None) -> dict:
         if plain.result.steps != logged.result.steps:
             raise RuntimeError("logged and unlogged walks differ: not deterministic")
         closed.append(plain.result.steps / plain.result.cpu_time)
-        bare.append(bare_replay_rate(plain.physics.model.ptr, log, rows_k, drives=DRIVES))
+        m = plain.physics.model.ptr
+        bare.append(bare_replay_rate(m, log, rows_k, drives=DRIVES))
+        k = cfg.control_substeps  # the loop computes the sensors on a period's last step
+        bare_skip.append(bare_replay_rate(m, log, rows_k, drives=DRIVES, sensor_period=k))
     res = {
         "closed_loop_steps_per_s": max(closed),
         "bare_mj_step_per_s": max(bare),
         "closed_loop_ratio": max(closed) / max(bare),
         "closed_loop_ratio_per_repeat": [c / b for c, b in zip(closed, bare, strict=True)],
+        "bare_mj_step_sensor_skip_per_s": max(bare_skip),
+        "closed_loop_ratio_vs_sensor_skip": max(closed) / max(bare_skip),
         "real_time_factor": max(closed) * plain.result.timestep,
     }
     res.update(render_ratio(plain))
@@ -58,7 +63,9 @@ def main(argv=None) -> dict:
         f"biped walk, flat, {args.time:g} s: closed loop {res['closed_loop_steps_per_s']:,.0f} "
         f"steps/s vs bare mj_step {res['bare_mj_step_per_s']:,.0f} steps/s: ratio "
         f"{res['closed_loop_ratio']:.2f} (target >= 0.75; per repeat {min(per):.2f}-"
-        f"{max(per):.2f}); real-time factor {res['real_time_factor']:.1f}"
+        f"{max(per):.2f}); vs bare steps skipping the sensors as the loop does "
+        f"{res['closed_loop_ratio_vs_sensor_skip']:.2f}; real-time factor "
+        f"{res['real_time_factor']:.1f}"
     )
     if "video_fps" in res:
         print(
