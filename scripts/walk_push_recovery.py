@@ -6,16 +6,18 @@
    a push's recovery is measured from), from the 8th VLO on: the largest deviation per
    component (what ``RECOVERY_BAND`` in ``leg_sim/biped_push.py`` holds,
    rounded up).
-2. The recovery: forward pushes of 5, 10 and 20 N s starting at the mid-stance VLO
-   nearest 5 s, per seed: the walk's ``recovery_strides`` (against ``RECOVERY_BAND``)
-   and the same count against the band just measured (the gait's own: they differ
-   for ``--template``), with the stabiliser on the biped's return map (the default) or
-   the walker template's deadbeat instead (``--template``).
+2. The recovery: forward pushes of 5, 10 and 20 N s (``--impulses``) starting at the
+   mid-stance VLO nearest 5 s (or ``--push-shifts`` ms from it: a recovery that holds
+   only for one push time is luck of the phase), per seed: the walk's
+   ``recovery_strides`` (against ``RECOVERY_BAND``) and the same count against the band
+   just measured (the gait's own: they differ for ``--template``), with the stabiliser
+   on the biped's return map (the default) or the walker template's deadbeat instead
+   (``--template``).
 3. What keeps a push out of the band: per VLO after the push, each state component's
    deviation from the pre-push mean in units of the band just measured (the mean over
    the seeds of its absolute value), the VLO energy over the pre-push mean (J) and the
    touchdown brake the controller set there (cm, :mod:`controllers.walker.params`,
-   "Pushes"), for the largest push.
+   "Pushes"), for the last impulse and push time.
 
 Run ``python scripts/walk_push_recovery.py`` (a few minutes).
 """
@@ -104,21 +106,28 @@ def main(argv=None) -> int:
     ap.add_argument("--max-time", type=float, default=30.0)
     ap.add_argument("--template", action="store_true", help="the template's deadbeat instead")
     ap.add_argument("--no-push-map", action="store_true", help="the LQR and brake alone")
+    ap.add_argument("--impulses", type=float, nargs="+", default=(5.0, 10.0, 20.0),
+                    help="impulses (N s), in order; the excursions: the last's")  # fmt: skip
+    ap.add_argument("--push-shifts", type=float, nargs="+", default=(0.0,),
+                    help="push times (ms) from the mid-stance VLO, each per seed")  # fmt: skip
     args = ap.parse_args(argv)
     wrap = template_only if args.template else lqr_and_brake if args.no_push_map else None
     own = band(args.seeds, args.max_time, wrap)
     print("band (y m, beta rad, speed m/s):", np.array2string(own, precision=5))
     print("per seed: status, recovery_strides, the count against the band above")
-    for impulse in (5.0, 10.0, 20.0):
-        counts, rows = [], []
-        for seed in range(args.seeds):
-            when = mid_stance_time(wrap, seed)
-            push = TorsoPush(impulse, when)
-            run = walk(None, seed=seed, max_time=when + 12.0, wrap=wrap, push=push)
-            mine = push_summary_of(vlo_states(run), push, band=own)["recovery_strides"]
-            counts.append((run.summary["status"], run.summary["push"]["recovery_strides"], mine))
-            rows.append(excursions(run, push, own))
-        print(f"{impulse:4.0f} N s: " + ", ".join(f"{s}:{c}/{m}" for s, c, m in counts))
+    mids = [mid_stance_time(wrap, seed) for seed in range(args.seeds)]
+    for impulse in args.impulses:
+        for shift in args.push_shifts:
+            counts, rows = [], []
+            for seed, mid in enumerate(mids):
+                push = TorsoPush(impulse, mid + 1e-3 * shift)
+                run = walk(None, seed=seed, max_time=push.time + 12.0, wrap=wrap, push=push)
+                mine = push_summary_of(vlo_states(run), push, band=own)["recovery_strides"]
+                counts.append((run.summary["status"], run.summary["push"]["recovery_strides"],
+                               mine))  # fmt: skip
+                rows.append(excursions(run, push, own))
+            at = f" at {shift:+g} ms" if shift else ""
+            print(f"{impulse:4.0f} N s{at}: " + ", ".join(f"{s}:{c}/{m}" for s, c, m in counts))
     print_excursions(rows, impulse)
     return 0
 
