@@ -10,7 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.walker.push_map import LIMITS_HIGH, PushPlanner, load_push_map
+from controllers.walker.push_map import (
+    LIMITS_HIGH,
+    REFERENCE_VLOS,
+    PushPlanner,
+    load_push_map,
+)
 from controllers.walker.stabiliser import InputProbe, Stabiliser, load_return_map
 from leg_sim.biped_push import TorsoPush
 from leg_sim.cli import main
@@ -202,6 +207,28 @@ def test_the_push_planner_starts_at_the_gate_and_hands_back_near_the_fixed_point
     assert not planner.engage(False, fixed) and planner.strides == 0
 
 
+def test_the_push_planner_steers_to_the_gait_the_walk_had_before_the_push():
+    """The planner aims at the mean of the last :data:`REFERENCE_VLOS` VLOs it was shown
+    before the push (the map's fixed point where it saw fewer) and hands back near that:
+    a state within the band of the fixed point but not of that mean is planned on."""
+    pmap = load_push_map()
+    fixed = pmap.fixed_point
+    pushed = fixed + [-0.008, 0.24, 24.0]
+    short = PushPlanner(pmap)
+    for _ in range(REFERENCE_VLOS - 1):
+        assert not short.engage(False, fixed + [0.002, 0.0, 0.0])
+    assert short.engage(True, pushed) and np.array_equal(short.target, fixed)
+    walked = fixed + [0.001 * np.array([2.0, 20.0, 2000.0]) * (1 + k % 2)
+                      for k in range(REFERENCE_VLOS + 3)]  # fmt: skip
+    planner = PushPlanner(pmap)
+    for state in walked:
+        assert not planner.engage(False, state)
+    assert planner.engage(True, pushed)
+    assert np.allclose(planner.target, np.mean(walked[-REFERENCE_VLOS:], axis=0))
+    assert planner.engage(False, fixed)  # 3 mm, 0.03 rad and 3 J below the walk's gait
+    assert not planner.engage(False, planner.target) and planner.strides == 0
+
+
 def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map():
     """A pushed walk none of the map's strides came from (noise seed 23, 20 N s at
     4.8 s), its inputs drawn about the push planner's as in the identification: the
@@ -218,8 +245,9 @@ def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map
 def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
     """``scripts/walk_push_recovery.py``'s pushes (from the mid-stance VLO nearest 5 s:
     5.053 s on seed 0, 5.055 s on seed 2; 12 s of walking after): 20 N s back within
-    the band after 5 strides and 10 N s after 3 on both (measured; all six seeds of the
-    script: 5 and 3-4, against 11-12 and 7-8 with the LQR and the brake alone)."""
+    the band after at most 5 strides and 10 N s after at most 4 (measured 2 and 4, 1
+    and 3; all six seeds of the script: 2-4 and 1-3, and with the push 4 or 2 ms
+    earlier or later 3-6 and 1-4; 11-12 and 7-8 with the LQR and the brake alone)."""
     for seed, when in ((0, 5.053), (2, 5.055)):
         for impulse, most in ((20.0, 5), (10.0, 4)):
             push = TorsoPush(impulse, when)

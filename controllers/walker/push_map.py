@@ -28,11 +28,13 @@ inputs near the ones the strides there had (:meth:`PushMap.local`).
 
 :class:`PushPlanner` answers a push on that map: from the VLO whose energy first crosses
 the push gate (the controller's, :meth:`WalkController._push_brake`) until the state is
-back within :data:`HANDBACK` of the fixed point (or :data:`MAX_STRIDES` VLOs later), each
-VLO's inputs are the first of a two-step deadbeat's (the seed of the walker template's,
-:mod:`controllers.deadbeat.walking`, here on the identified map): the two strides'
-inputs whose VLO two strides ahead misses the fixed point least (in units of the
-recovery band, :data:`MISS_SCALE`; the next VLO's miss weighted by :data:`NEXT_WEIGHT`),
+back within :data:`HANDBACK` of the pre-push gait (or :data:`MAX_STRIDES` VLOs later), each
+VLO's inputs are the first of a two-step plan's (the seed of the walker template's
+deadbeat, :mod:`controllers.deadbeat.walking`, here on the identified map): the two
+strides' inputs whose two VLOs ahead miss the walk's pre-push gait least (the mean of
+the :data:`REFERENCE_VLOS` VLOs before the push, not the map's fixed point; in units of
+the recovery band, :data:`MISS_SCALE`; the nearer VLO's miss weighted by
+:data:`NEXT_WEIGHT`),
 the map fitted at the state and at the next VLO it predicts, plus :data:`INPUT_COST`
 times the inputs' change in units of :data:`INPUT_SCALE`, each stride's held within
 :data:`TRUST` of the inputs the strides near its state had (the map is only known
@@ -56,6 +58,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import deque
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -78,8 +81,12 @@ INPUT_SCALE = np.array([0.02, 10.0, 0.02])
 #: 1.1 m/s in 80 kg (0.8 J; at 3 J the plan let the energy drift 10 J low while it
 #: steered beta).
 MISS_SCALE = np.array([RECOVERY_BAND[0], RECOVERY_BAND[1], 0.8])
-#: The weight of the next VLO's miss beside that of the one after it.
-NEXT_WEIGHT = 0.25
+#: The weight of the next VLO's miss beside that of the one after it: equal, as the
+#: recovery counts every VLO out of the band alike. At 0.25 the plan at the fourth VLO
+#: after a 20 N s push took a 0.45-band beta miss at the fifth to meet the sixth, then
+#: handed back at the fifth, so the sixth's half of the plan was never walked; the map's
+#: own miss there (0.3-0.6 band) took the fifth out of the band (seeds 0 and 1).
+NEXT_WEIGHT = 1.0
 #: The inputs' cost beside the miss's (per :data:`INPUT_SCALE` of change).
 INPUT_COST = 0.1
 #: How far (rad, J, m) a planned input may stray from the mean input of the strides near
@@ -88,12 +95,25 @@ TRUST = np.array([0.03, 15.0, 0.03])
 LIMITS_LOW = np.array([-0.12, -40.0, 0.0])
 LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
 #: The state (in units of :data:`STATE_SCALE`: 1.3 mm, 0.03 rad, 1 J, the recovery band
-#: and the energy of its speed) within which the planner hands the walk back to the
-#: return map's LQR, and the most VLOs it plans after a push. Handing back at 3 mm,
-#: 0.06 rad and 3 J left the LQR a height drift of about 2 mm for 3 strides (its height
-#: gain is weak).
+#: and the energy of its speed) within which, about :attr:`PushPlanner.target`, the
+#: planner hands the walk back to the return map's LQR, and the most VLOs it plans
+#: after a push (planning on to the last of those, 30 pushes of 20 N s took 4-12
+#: strides against 2-6: the map is poorer near the gait than the LQR; handing back only
+#: where the map also predicts the LQR's next VLO within this changed none of the 60
+#: counts of ``scripts/walk_push_recovery.py --push-shifts -4 -2 0 2 4``). Handing
+#: back at 3 mm, 0.06 rad and 3 J left the LQR a height drift of about 2 mm for 3
+#: strides (its height gain is weak).
 HANDBACK = np.array([0.13, 0.3, 0.1])
 MAX_STRIDES = 8
+#: The VLOs before a push whose sensed mean the planner steers back to (and measures the
+#: hand-back from) in place of the map's fixed point: the LQR-stabilised walk settles
+#: about 0.4 band of y, 0.3 of beta and 0.3 J above that point (noise seeds 0-2, 20 s
+#: each: the same on each seed to 0.05 band, a VLO's own spread 0.1-0.2 band), so a
+#: plan aimed at the fixed point lands that far from where the walk settles, and from
+#: the gait the recovery is counted against. Eight VLOs: four of each leg (their y and
+#: beta means differ by under 0.1 band there); the mean of the eight before a push at
+#: 5 s still wanders by about 0.2 band of beta from the 20 s one (seeds 0, 1, 4).
+REFERENCE_VLOS = 8
 #: Tikhonov weight of the local fits (keeps a fit with few strides near it well posed).
 RIDGE = 1e-3
 
@@ -198,15 +218,29 @@ class PushPlanner:
         self.pmap = pmap
         #: VLOs planned since the push was detected (0: not planning).
         self.strides = 0
+        #: The states (y m, beta rad, E J) of the last VLOs not planned here.
+        self._recent: deque[np.ndarray] = deque(maxlen=REFERENCE_VLOS)
+        #: The state the plan steers to: the mean of the :data:`REFERENCE_VLOS` VLOs
+        #: before the push (the map's fixed point where fewer were seen since the start
+        #: or the last push).
+        self.target = pmap.fixed_point.copy()
 
     def engage(self, pushed: bool, state: np.ndarray) -> bool:
         """Whether this planner plans the VLO at ``state`` (y m, beta rad, E J):
-        ``pushed`` (the push gate crossed) starts it; it goes on until the state is
-        within :data:`HANDBACK` or after :data:`MAX_STRIDES` VLOs."""
+        ``pushed`` (the push gate crossed) starts it, aimed at the mean of the
+        :data:`REFERENCE_VLOS` VLOs seen before (:attr:`target`); it goes on until the
+        state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs."""
         if self.strides == 0:
-            self.strides = 1 if pushed else 0
-            return pushed
-        miss = np.abs(np.asarray(state, float) - self.pmap.fixed_point) / STATE_SCALE
+            if not pushed:
+                self._recent.append(np.asarray(state, float))
+                return False
+            self.strides = 1
+            self.target = self.pmap.fixed_point.copy()
+            if len(self._recent) == REFERENCE_VLOS:
+                self.target = np.mean(self._recent, axis=0)
+            self._recent.clear()
+            return True
+        miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
         if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES:
             self.strides = 0
             return False
@@ -215,8 +249,8 @@ class PushPlanner:
 
     def command(self, state: np.ndarray) -> np.ndarray:
         """(alpha rad, E_goal J, brake m) for the stride from the VLO ``state``: the
-        first of the two strides' inputs that bring the VLO two strides ahead to the
-        fixed point (the one between weighted by :data:`NEXT_WEIGHT`) on the map fitted
+        first of the two strides' inputs that bring the next two VLOs to :attr:`target`
+        (the nearer one's miss weighted by :data:`NEXT_WEIGHT`) on the map fitted
         at ``state`` and at the next VLO it predicts (the one-step plan's)."""
         pmap, weight = self.pmap, 1.0 / MISS_SCALE
         first = pmap.local(state)
@@ -226,8 +260,8 @@ class PushPlanner:
         # x2 = f1 + A1 (x1 - ahead) + B1 v1 with x1 = f0 + B0 v0: in v = (v0, v1),
         b0 = first[2] * INPUT_SCALE
         b1 = second[2] * INPUT_SCALE
-        miss1 = (first[0] - pmap.fixed_point) * weight
-        miss2 = (second[0] + second[1] @ (first[0] - ahead) - pmap.fixed_point) * weight
+        miss1 = (first[0] - self.target) * weight
+        miss2 = (second[0] + second[1] @ (first[0] - ahead) - self.target) * weight
         lhs = np.vstack([
             np.hstack([math.sqrt(NEXT_WEIGHT) * b0 * weight[:, None], np.zeros((3, 3))]),
             np.hstack([(second[1] @ b0) * weight[:, None], b1 * weight[:, None]]),
@@ -243,11 +277,11 @@ class PushPlanner:
     def _one_step(self, fit: tuple[np.ndarray, ...]) -> np.ndarray:
         """The one-step plan on the local ``fit`` (:meth:`PushMap.local`'s), in units of
         :data:`INPUT_SCALE` from its mean input: the least-squares cancelling of the next
-        VLO's miss of the fixed point."""
+        VLO's miss of :attr:`target`."""
         weight = 1.0 / MISS_SCALE
         lhs = np.vstack([fit[2] * INPUT_SCALE * weight[:, None],
                          math.sqrt(INPUT_COST) * np.eye(3)])  # fmt: skip
-        rhs = np.concatenate([-(fit[0] - self.pmap.fixed_point) * weight, np.zeros(3)])
+        rhs = np.concatenate([-(fit[0] - self.target) * weight, np.zeros(3)])
         return lsq_linear(lhs, rhs, bounds=self._bounds(fit[3])).x
 
     def _bounds(self, ubar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
