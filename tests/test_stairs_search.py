@@ -17,6 +17,7 @@ from controllers.hopper import stance_physics as sp
 from controllers.stairs import energy as en
 from controllers.stairs import map_queries as mq
 from controllers.stairs import search as ss
+from controllers.stairs.params import APPROACH_SPAN, MAX_RISE_PER_HOP
 from controllers.stairs.params import ENERGY_SHARE as SHARE
 from controllers.stairs.stairs_search import StairsSearch
 from leg_sim.commands.hop import hop
@@ -113,6 +114,33 @@ def test_the_planner_decides_the_same_with_the_compiled_search_or_its_source(rec
             assert a[:5] == pytest.approx(b[:5], rel=RTOL)  # foot x, angle, ground, level, apex
             assert a.energy == pytest.approx(b.energy, rel=1e-9)
             assert a.step.apex_height == pytest.approx(b.step.apex_height, rel=1e-9)
+
+
+def _target_speed_reference(stairs, x):
+    """:meth:`StairsSearch.target_speed` through the map's own queries (its docstring's
+    rule, as first written)."""
+    g, tm, leg, tp = stairs.gains, stairs.terrain_map, stairs.leg, stairs.energy.template
+    i = tm.first_edge_in(x - 0.5, x + APPROACH_SPAN) if tm.edges.size else None
+    if i is None:
+        return g.target_speed
+    rise = abs(tm.edge_side(i, 1) - tm.edge_side(i, -1))
+    tread = float(tm.edges[i + 1] - tm.edges[i]) if i + 1 < tm.edges.size else math.inf
+    if not math.isfinite(tread) or tread > 1.5:
+        return g.target_speed
+    n = max(1, int(MAX_RISE_PER_HOP / max(rise, 1e-3)))
+    flight = 2.0 * math.sqrt(2.0 * max(0.01, g.target_apex + rise - leg.l0) / leg.gravity)
+    return min(g.target_speed, n * tread / (flight + math.pi * math.sqrt(tp.mass / tp.stiffness)))
+
+
+def test_target_speed_equals_the_map_queries_rule(recorded):
+    ctrl, calls = recorded
+    stairs = ctrl.planner.stairs
+    xs = [c[0] for c in calls] + np.linspace(-1.0, 14.0, 1501).tolist()
+    ends = (0.5, 0.5 + 1e-12, 0.0, -APPROACH_SPAN, -APPROACH_SPAN - 1e-12)  # range ends
+    xs += [float(e) + d for e in stairs.terrain_map.edges.tolist() for d in ends]
+    got = [stairs.target_speed(x) for x in xs]
+    assert got == [_target_speed_reference(stairs, x) for x in xs]  # bit for bit
+    assert min(got) < stairs.gains.target_speed  # the stairs slow it down somewhere
 
 
 def test_rough_ground_beside_stairs_asks_the_map():

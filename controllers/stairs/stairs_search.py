@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from bisect import bisect_right
 from typing import NamedTuple
 
 import numpy as np
@@ -101,6 +102,13 @@ class StairsSearch:
         )
         self.opts_up = np.array(STAIR_APEX_UP, dtype=float)
         self.opts_down = np.array(STAIR_APEX_DOWN, dtype=float)
+        # target_speed's constants and the map's edges as Python floats (it runs before
+        # every search; numpy scalars cost more than the arithmetic).
+        tp = energy.template
+        self._stance_time = math.pi * math.sqrt(tp.mass / tp.stiffness)  # s
+        self._leg_l0, self._leg_gravity = float(leg.l0), float(leg.gravity)
+        self._edge_list = terrain_map.edges.tolist()
+        self._side_list = terrain_map.sides.tolist()
 
     def set_preferred_margin(self, margin: float) -> None:
         """Prefer footholds ``margin`` (m) off the stair edges from now on (the score's
@@ -121,21 +129,19 @@ class StairsSearch:
         hop covers a whole number of treads: as many as keep the height change per hop
         within MAX_RISE_PER_HOP (what the thrust powers, or removes, in one stance)."""
         g = self.gains
-        tm = self.terrain_map
-        e = tm.edges
-        i = tm.first_edge_in(x - 0.5, x + APPROACH_SPAN) if e.size else None
-        if i is None:
+        el = self._edge_list
+        i = bisect_right(el, x - 0.5)  # the first edge in (x - 0.5, x + APPROACH_SPAN)
+        if i >= len(el) or not el[i] < x + APPROACH_SPAN:
             return g.target_speed
-        rise = abs(tm.edge_side(i, 1) - tm.edge_side(i, -1))
-        tread = float(e[i + 1] - e[i]) if i + 1 < e.size else math.inf
+        before, after = self._side_list[i]
+        rise = abs(after - before)
+        tread = el[i + 1] - el[i] if i + 1 < len(el) else math.inf
         if not math.isfinite(tread) or tread > 1.5:
             return g.target_speed
         n = max(1, int(MAX_RISE_PER_HOP / max(rise, 1e-3)))
         apex = g.target_apex + rise
-        flight = 2.0 * math.sqrt(2.0 * max(0.01, apex - self.leg.l0) / self.leg.gravity)
-        tp = self.energy.template
-        stance = math.pi * math.sqrt(tp.mass / tp.stiffness)
-        return min(g.target_speed, n * tread / (flight + stance))
+        flight = 2.0 * math.sqrt(2.0 * max(0.01, apex - self._leg_l0) / self._leg_gravity)
+        return min(g.target_speed, n * tread / (flight + self._stance_time))
 
     def approach_rise(self, x: float) -> float:
         """Rise (m) of the first stair edge within APPROACH_SPAN ahead of ``x`` when it goes
@@ -231,15 +237,16 @@ class StairsSearch:
         for i in order[:LOOKAHEAD_CANDIDATES]:
             if scores[i] >= best:  # scores are >= 0: no later (worse) candidate can win
                 break
-            r = scored[i, ss.RESULT :].tolist()
+            row = scored[i].tolist()  # one list per row: numpy scalars cost more
+            r = ss.RESULT
             # Only next hops that could make this total the best matter (a margin over
             # round-off keeps every one that could).
             room = best - scores[i]
             nxt = self.candidates(
-                x + r[R_NEXT_APEX_X],
-                r[R_APEX_HEIGHT] + fit_h,
-                max(0.0, r[R_SPEED] + fit_v),
-                float(scored[i, ss.LEVEL]),
+                x + row[r + R_NEXT_APEX_X],
+                row[r + R_APEX_HEIGHT] + fit_h,
+                max(0.0, row[r + R_SPEED] + fit_v),
+                row[ss.LEVEL],
                 False,
                 context,
                 bound=[room * (1.0 + 1e-12) + 1e-12],
