@@ -223,7 +223,7 @@ class StairsSearch:
             level=row[ss.LEVEL],
             apex_target=row[ss.APEX_TARGET],
             energy=row[ss.ENERGY],
-            step=apex_result(scored[pick, ss.RESULT :]),
+            step=apex_result(row[ss.RESULT :]),  # the list: numpy scalars cost more
         )
 
     def _two_hop_pick(self, x: float, scored: np.ndarray, context) -> int:
