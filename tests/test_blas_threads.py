@@ -42,5 +42,5 @@ class _ThreadProbe:
 
 def test_the_controller_is_called_with_one_blas_thread():
     run = hop("flat", max_time=0.2, wrap=lambda driver, physics: _ThreadProbe(driver))
-    assert run.summary["status"] == "timeout"  # 0.2 s of a 50 m course: still hopping
+    assert run.summary["status"] == "timeout"  # 0.2 s of a 100 m course: still hopping
     assert run.driver.seen == {1}
