@@ -23,19 +23,17 @@ import math
 
 from numba import njit
 
+from controllers.hopper.kinematics_kernels import sole_xz
+
 
 @njit(cache=True)
 def fold_clear(joint_pos, body_pos, lengths, edges, sides, clearance):  # pragma: no cover
     """Is the sole higher than ``clearance`` (m) above the highest ground just before the
     edges in the shank's length behind it? ``joint_pos``: hip, upper spring, knee, lower
-    spring (rad, m); ``body_pos``: the hip's x, z (m); ``lengths``: the upper and lower
-    segment's lengths (m, first two entries). No edge there: True unless the sole's
-    height is NaN."""
-    hip, upper_comp, knee, lower_comp = joint_pos[0], joint_pos[1], joint_pos[2], joint_pos[3]
-    lu = lengths[0] - upper_comp
-    ll = lengths[1] - lower_comp
-    fx = body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
-    fz = body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
+    spring (rad, m); ``body_pos``: the hip's x, z (m); ``lengths``: the leg's design array
+    (:attr:`~controllers.hopper.kinematics.LegKinematics.design`: the upper and lower
+    segment's lengths first). No edge there: True unless the sole's height is NaN."""
+    fx, fz = sole_xz(joint_pos, body_pos, lengths)
     lo = fx - lengths[1]
     top = -math.inf
     found = False

@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.hopper.kinematics_kernels import com_state
+from controllers.hopper.kinematics_kernels import com_state, sole_xz
 
 
 class LumpedMasses(NamedTuple):
@@ -52,15 +52,9 @@ class LegKinematics:
         return length, math.pi / 2 - o.joint_pos[0]
 
     def foot_xz(self, o) -> tuple[float, float]:
-        """Sole position from the torso estimate and the joint angles (m)."""
-        lp = self.leg
-        hip, upper_comp, knee, lower_comp = o.joint_pos.tolist()  # Python floats: faster
-        bx, bz = o.body_pos.tolist()
-        lu = lp.upper_length - upper_comp
-        ll = lp.lower_length - lower_comp
-        x = bx + lu * math.sin(hip) + ll * math.sin(hip - knee)
-        z = bz - lu * math.cos(hip) - ll * math.cos(hip - knee)
-        return x, z
+        """Sole position from the torso estimate and the joint angles (m; the compiled
+        :func:`controllers.hopper.kinematics_kernels.sole_xz`)."""
+        return sole_xz(o.joint_pos, o.body_pos, self.design)
 
     def com(self, o) -> tuple[float, float, float, float]:
         """Centre of mass (x, z) and velocity (vx, vz) from the torso estimate and the joints.

@@ -13,6 +13,18 @@ from numba import njit
 
 
 @njit(cache=True)
+def sole_xz(joint_pos, body_pos, design):  # pragma: no cover - compiled
+    """The sole's position (x, z, m): ``joint_pos`` hip, upper spring, knee, lower spring
+    (rad, m), ``body_pos`` the hip's x, z (m), ``design`` as :func:`com_state`'s."""
+    hip, upper_comp, knee, lower_comp = joint_pos[0], joint_pos[1], joint_pos[2], joint_pos[3]
+    lu = design[0] - upper_comp
+    ll = design[1] - lower_comp
+    x = body_pos[0] + lu * math.sin(hip) + ll * math.sin(hip - knee)
+    z = body_pos[1] - lu * math.cos(hip) - ll * math.cos(hip - knee)
+    return x, z
+
+
+@njit(cache=True)
 def com_state(joint_pos, joint_vel, body_pos, body_vel, design):  # pragma: no cover
     """Centre of mass (x, z) and velocity (vx, vz) of the leg: ``joint_pos``/``joint_vel``
     hip, upper spring, knee, lower spring (rad, m; rad/s, m/s); ``body_pos``/``body_vel``
