@@ -9,6 +9,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from _courses import EVERY_KIND
 
 from leg_sim.physics import build_scene
 from leg_sim.terrain import (
@@ -297,19 +298,7 @@ def test_scalar_height_queries_equal_the_vectorised_ones_bit_for_bit():
     from leg_sim.terrain import Course, load_course
 
     rng = np.random.default_rng(0)
-    mixed = Course.from_dict(
-        {
-            "name": "mixed",
-            "segment": [
-                {"kind": "flat", "length": 1.0},
-                {"kind": "slope", "length": 2.0, "grade": 0.2},
-                {"kind": "stairs", "rise": 0.1, "tread": 0.3, "count": 3},
-                {"kind": "slope", "length": 2.0, "grade": -0.3},
-                {"kind": "rough", "length": 3.0, "amplitude": 0.03, "wavelength": 0.5, "seed": 3},
-                {"kind": "stairs", "rise": -0.17, "tread": 0.28, "count": 2},
-            ],
-        }
-    )
+    mixed = Course.from_dict(EVERY_KIND)
     for course in (mixed, load_course("stairs_human")):
         ends = np.concatenate([course._xa, course._xb, course._extra.ravel()])
         xs = np.concatenate(

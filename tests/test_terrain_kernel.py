@@ -7,21 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _courses import EVERY_KIND
 
 from leg_sim.terrain import Course, builtin_courses, load_course
 from leg_sim.terrain_kernel import heights
-
-MIXED = {
-    "name": "mixed",
-    "segment": [
-        {"kind": "flat", "length": 1.0},
-        {"kind": "slope", "length": 2.0, "grade": 0.2},
-        {"kind": "stairs", "rise": 0.1, "tread": 0.3, "count": 3},
-        {"kind": "slope", "length": 2.0, "grade": -0.3},
-        {"kind": "rough", "length": 3.0, "amplitude": 0.03, "wavelength": 0.5, "seed": 3},
-        {"kind": "stairs", "rise": -0.17, "tread": 0.28, "count": 2},
-    ],
-}
 
 
 def numpy_heights(course: Course, flat: np.ndarray) -> np.ndarray:
@@ -67,7 +56,7 @@ def probe_points(course: Course, rng: np.random.Generator) -> np.ndarray:
 
 @pytest.mark.parametrize("name", [*builtin_courses(), "mixed"])
 def test_compiled_heights_are_the_numpy_heights_bit_for_bit(name):
-    course = Course.from_dict(MIXED) if name == "mixed" else load_course(name)
+    course = Course.from_dict(EVERY_KIND) if name == "mixed" else load_course(name)
     xs = probe_points(course, np.random.default_rng(1))
     want = numpy_heights(course, xs)
     assert same_bits(course.height(xs), want)
