@@ -31,7 +31,7 @@ def _python_fold_clear(terrain_map, kinematics, g, o) -> bool:
 
 
 def _python_fold_for(terrain_map, g, x: float) -> float:
-    if terrain_map.edge_within(x, 0.3) or terrain_map.rise_ahead(x, 1.0):
+    if terrain_map.edge_within(x, 0.3) or terrain_map.rises_ahead(x, 1.0) > 0:
         return g.fold_angle
     return g.fold_angle_level
 

@@ -19,7 +19,12 @@ HOP_IN_PLACE_ALPHA = math.radians(88.0)
 SAFE_ALPHA_MAX = math.radians(100.0)
 #: Largest miss (m/s) of the next speed for which a moved foothold is chosen by speed
 #: rather than by nearness to the planned angle (a far behind-the-hip landing speeds up a
-#: slow hop to several times the stairs speed, and a climb then overshoots the treads).
+#: slow hop to several times the stairs speed, and a climb then overshoots the treads);
+#: chosen by nearness, a moved foothold whose step the template predicts more than this
+#: above the target speed is refused while another safe one is not, where two risers up
+#: lie within STAIR_REACH of it (on the 2 cm noise row such steps, 1.2-2.0 m/s against
+#: 0.5-1.0, overshot the next tread into the riser after it; onto a top landing a fast
+#: step overshoots nothing).
 SAFE_SPEED_MISS = 0.4
 #: Foot shift (m per m/s of speed shortfall) of hopping in place.
 RAIBERT_GAIN = 0.1

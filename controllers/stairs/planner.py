@@ -252,11 +252,13 @@ class FootholdPlanner:
         return res, h, yt, fx
 
     def _move_off_edges(self, rec: HopRecord, x, y, v, base, yt, v_here) -> None:
-        """No target gives a safe foothold: move the touchdown angle itself, and give that
-        landing the stance energy for the apex target (its speed then differs; the next
-        hop corrects it)."""
+        """No target gives a safe foothold: move the touchdown angle itself
+        (:meth:`_safe_alpha`), and give that landing the stance energy for the apex target
+        (its speed then differs; the next hop corrects it)."""
         target = yt - self._fit_h
-        a2, fx2 = self._safe_alpha(x, y, v, base, rec.alpha, target, v_here - self._fit_v)
+        a2, fx2 = self._safe_alpha(
+            x, y, v, base, rec.alpha, target, v_here - self._fit_v, rec.energy_input
+        )
         if a2 is None:
             return
         h = float(self.terrain_map.terrain(fx2)) - base
@@ -304,15 +306,19 @@ class FootholdPlanner:
             foot_x=float(r.foot_x) if math.isfinite(r.foot_x) else self.leg.l0 * math.cos(a),
         )
 
-    def _safe_alpha(self, x, y, v, base, alpha0, target, speed, span=0.175, step=0.0044):
+    def _safe_alpha(self, x, y, v, base, alpha0, target, speed, energy, span=0.175, step=0.0044):
         """A touchdown angle within ``span`` rad of ``alpha0`` (in ``step`` rad) whose
         ballistic foothold is safe: the one from which the template reaches the apex
         ``target`` (m above the landing ground) moving forward with the next speed nearest
-        ``speed`` (m/s; ties: the nearer angle), else the nearest safe one. Returns
-        (alpha, foot x) or (None, None)."""
+        ``speed`` (m/s; ties: the nearer angle) when that is within SAFE_SPEED_MISS, else
+        the nearest safe one whose step (with the energy for ``target``, or where none
+        reaches it the ``energy`` planned, J) is not predicted more than SAFE_SPEED_MISS
+        above ``speed`` where two risers up lie within STAIR_REACH of its foothold, else
+        the nearest safe one. Returns (alpha, foot x) or (None,
+        None)."""
         l0, grav = self.leg.l0, self.leg.gravity
         t = self.terrain_map.terrain
-        nearest = (None, None)
+        nearest = first = (None, None)
         best, best_err = (None, None), math.inf
         for k in range(1, int(span / step) + 1):
             for a in (alpha0 - k * step, alpha0 + k * step):
@@ -331,10 +337,25 @@ class FootholdPlanner:
                     sol = self.energy.energy_for_apex(y, v, a, ground - base, target)
                     if sol is not None and not self._sweep_ok(fx, ground, sol[1]):
                         continue  # the stance would sweep the shank onto the nosing ahead
+                    if first[0] is None:
+                        first = (a, fx)
                     if nearest[0] is None:
-                        nearest = (a, fx)
+                        # A step far above the stairs speed overshoots the tread past the
+                        # next riser up into the one after it (where there is one); a slow
+                        # one (or none: no next apex) leaves the next hop to recover.
+                        h = ground - base
+                        r = (
+                            sol[1]
+                            if sol is not None
+                            else template_step(self.template, y, v, a, h, energy)
+                        )
+                        fast = r.speed > speed + SAFE_SPEED_MISS
+                        if not (fast and self.terrain_map.rises_ahead(fx, STAIR_REACH) >= 2):
+                            nearest = (a, fx)
                     if sol is not None and sol[1].speed >= 0.0:
                         err = abs(sol[1].speed - speed)
                         if err < best_err:
                             best, best_err = (a, fx), err
-        return best if best_err <= SAFE_SPEED_MISS else nearest
+        if best_err <= SAFE_SPEED_MISS:
+            return best
+        return nearest if nearest[0] is not None else first

@@ -119,11 +119,11 @@ class TerrainMap:
             default=-math.inf,
         )
 
-    def rise_ahead(self, x: float, span: float) -> bool:
-        """Does an edge in [``x``, ``x + span``) (m) go up?"""
+    def rises_ahead(self, x: float, span: float) -> int:
+        """How many edges in [``x``, ``x + span``) (m) go up."""
         e = self.edges
         idx = np.nonzero((e >= x) & (e < x + span))[0]
-        return any(self.sides[i, 1] > self.sides[i, 0] for i in idx.tolist())
+        return int(np.count_nonzero(self.sides[idx, 1] > self.sides[idx, 0]))
 
     def learn(self, xs) -> None:
         """Ask the map for the heights at ``xs`` (m) the table does not know."""
