@@ -206,6 +206,7 @@ def _detector_state(
     st[K.S_THR], st[K.S_DEBOUNCE] = cfg.touch_threshold, cfg.debounce
     st[K.S_RISER] = cfg.riser_normal
     st[K.S_FALL_ABOVE] = ground.highest + cfg.fall_height  # no fall possible above this z
+    st[K.S_FALL_HEIGHT] = cfg.fall_height
     st[K.S_X_END] = math.inf if end_x is None else end_x
     st[K.S_T_END] = t_end
     st[K.S_IRQ] = cfg.interrupt_force

@@ -95,11 +95,12 @@ FOOT_COLUMNS = 10
 #: threshold (N), the debounce (s), the riser normal, the fall band's top (m), the course
 #: end x (m), the timeout (s), then what a hit was (1.0 a non-foot geom, 2.0 a riser or
 #: nosing) and its geom id or |n_x|, and the contact's index; the interrupt force (N),
-#: one control period (s), the sampled ground's first x (m) and 1 / its spacing (1/m).
+#: one control period (s), the sampled ground's first x (m) and 1 / its spacing (1/m),
+#: the fall height (m above the sampled ground).
 S_VZ, S_THR, S_DEBOUNCE, S_RISER, S_FALL_ABOVE, S_X_END, S_T_END = 0, 1, 2, 3, 4, 5, 6
 S_HIT_KIND, S_HIT_VALUE, S_HIT_CONTACT = 7, 8, 9
-S_IRQ, S_TICK, S_X_LO, S_INV_DX = 10, 11, 12, 13
-N_DETECT_STATE = 14
+S_IRQ, S_TICK, S_X_LO, S_INV_DX, S_FALL_HEIGHT = 10, 11, 12, 13, 14
+N_DETECT_STATE = 15
 #: Slots of the detector's integer ids: body id, body vx and vz sensordata addresses,
 #: whether a non-foot geom collides, whether the contact pairs decide (else the normals
 #: of a sole foot), the four divergence warnings, their counts' sum at the start, the
@@ -156,8 +157,9 @@ def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame
     then each foot's debounced touchdown/liftoff (``feet``: one row per foot, columns
     ``F_*``, updated), the apex (no foot down, body vz crosses 0 downward), a hit (``geoms``:
     per geom ``G_ROBOT | G_FOOT`` bits; what it was goes to ``st``'s ``S_HIT_*``) and
-    whether the body may have fallen, reached the end or timed out (``TAIL``: the caller
-    checks which); then the feet the next steps watch (:func:`near_feet` on ``samples``,
+    whether the body fell (below the fall height over the sampled ground ``samples``
+    under it), reached the end or timed out (``TAIL``: the caller's ending checks run
+    only then and tell which); then the feet the next steps watch (:func:`near_feet` on
     the sampled ground). Returns the code; the arithmetic and the order of the Python
     detector's."""
     if t < t_before:
@@ -201,7 +203,14 @@ def detect_period(t_before, t, calls, sd, xpos, wnum, feet, st, ids, geom, frame
     if geom.shape[0] and _hit(geom, frame, geoms, ids, st):
         return code | HIT
     x, z = xpos[body, 0], xpos[body, 2]
-    if z < st[S_FALL_ABOVE] or x >= st[S_X_END] or t >= st[S_T_END]:
+    if (
+        (
+            z < st[S_FALL_ABOVE]
+            and z - ground_sample(samples, st[S_X_LO], st[S_INV_DX], x) < st[S_FALL_HEIGHT]
+        )
+        or x >= st[S_X_END]
+        or t >= st[S_T_END]
+    ):
         code |= TAIL
     return code | near_feet(sd, xpos, feet, st, ids, samples) << NEAR_SHIFT
 

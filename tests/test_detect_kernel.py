@@ -1,7 +1,8 @@
 """The rollout's compiled event checks (:func:`leg_sim.rollout_kernels.detect_period`)
 against their own Python (``py_func``), to the bit: every control period of a biped walk
 (two feet: touchdowns, liftoffs, double support), of the hopping leg running blind into a
-wall (``hit_riser``) and of a hop whose state turns NaN (``diverged``) is checked twice,
+wall (``hit_riser``), of a hop pressed down before high stairs (``fell``) and of a hop whose
+state turns NaN (``diverged``) is checked twice,
 from copies of the detector's state, and the code and every state array must agree; and
 the one-foot normals' check on made-up contacts (several, a NaN normal).
 """
@@ -74,6 +75,26 @@ def test_a_nan_state_diverges_the_same_way_compiled(checked: list[int]) -> None:
     run = hop(_course({"kind": "flat", "length": 3.0}), speed=1.0, max_time=2.0, fault=fault)
     assert run.summary["status"] == "diverged"
     assert checked[-1] == K.DIVERGED
+
+
+def test_a_fall_below_high_stairs_is_flagged_once_the_same_way_compiled(
+    checked: list[int],
+) -> None:
+    """Before stairs 80 cm high the hip runs below the fall band's top (the highest ground
+    plus the fall height) from the start; the kernel itself compares the hip with the
+    sampled ground under it, so only the period in which the hip, pressed down, drops
+    below the fall height is flagged for the Python's ending checks."""
+
+    def press(m, d):
+        if d.time > 0.3:
+            d.xfrc_applied[1, 2] = -3000.0  # N on the hip, downward
+
+    course = _course(
+        {"kind": "flat", "length": 1.0}, {"kind": "stairs", "rise": 0.2, "tread": 0.5, "count": 4}
+    )
+    run = hop(course, speed=1.0, max_time=3.0, fault=press)
+    assert run.summary["status"] == "fell", run.summary["message"]
+    assert _seen(checked, K.TAIL) == 1 and checked[-1] & K.TAIL
 
 
 @pytest.mark.parametrize(
