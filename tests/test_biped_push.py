@@ -255,3 +255,24 @@ def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
             assert run.summary["status"] == "timeout"
             strides = run.summary["push"]["recovery_strides"]
             assert strides is not None and strides <= most, (seed, impulse, strides)
+
+
+def test_the_residual_script_logs_the_planned_vlos_in_order_without_changing_the_walk():
+    """``scripts/walk_push_residuals.py`` compares each planned VLO's prediction with the
+    next planned VLO: those must be the walk's consecutive VLOs, and logging them must
+    leave the walk as it is (20 N s on seed 0 at its mid-stance VLO, 5.053 s)."""
+    spec = importlib.util.spec_from_file_location(
+        "walk_push_residuals", SCRIPTS / "walk_push_residuals.py"
+    )
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    push = TorsoPush(20.0, 5.053)
+    log, run = script.planned_strides(0, push)
+    plain = walk(None, seed=0, max_time=push.time + 12.0, push=push)
+    assert run.summary["push"] == plain.summary["push"]
+    assert run.summary["distance"] == plain.summary["distance"]
+    vlos = np.array([(r.y, r.beta, r.energy) for r in run.controller.planner.records])
+    first = int(np.flatnonzero(np.all(vlos == log[0][0], axis=1))[0])
+    assert len(log) >= 3
+    for k, (state, *_rest) in enumerate(log):
+        assert np.array_equal(state, vlos[first + k])

@@ -1,0 +1,101 @@
+"""Where the walking push map's one-step error comes from, along real recoveries.
+
+Pushes the walk as ``scripts/walk_push_recovery.py`` does (``--impulse`` N s at the
+mid-stance VLO nearest 5 s, shifted by each of ``--push-shifts`` ms, seeds ``--seeds``)
+and logs, at every VLO the push planner plans (:class:`controllers.walker.push_map.
+PushPlanner`), the state, the inputs it chose and the map's prediction of the next VLO;
+the next planned VLO is what happened. Prints, per stride after the push, the mean and
+sd over the pushes of the prediction's miss (y, beta, E in units of the planner's
+``MISS_SCALE``: the recovery band and the energy of its speed), the inputs' offset from
+the mean input of the strides near the state (in units of ``TRUST``, the planner's
+trust region: 1 is its edge), and how much of the miss a linear function of those
+offsets explains (least squares over every logged stride).
+
+Run ``python scripts/walk_push_residuals.py`` (about a minute for 30 pushes).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from controllers.walker.push_map import INPUT_SCALE, MISS_SCALE, TRUST
+from leg_sim.biped_push import TorsoPush
+from leg_sim.commands.walk import walk
+
+
+def mid_stance_time(seed: int, near: float = 5.0) -> float:
+    """The time (s) of the unpushed walk's VLO nearest ``near`` (s)."""
+    run = walk(None, seed=seed, max_time=near + 1.0)
+    times = np.array([r.time for r in run.controller.planner.records])
+    return float(times[np.argmin(np.abs(times - near))])
+
+
+def planned_strides(seed: int, push: TorsoPush):
+    """(per VLO the push planner planned in the walk pushed by ``push``: (state, inputs,
+    the map's prediction of the next VLO, the mean input of the strides near the state)
+    in the map's units (m, rad, J; rad, J, m); the walk's run, as walked without the
+    log)."""
+    log: list[tuple[np.ndarray, ...]] = []
+
+    def logging(ctl):
+        planner = ctl.planner.push
+        command = planner.command
+
+        def logged(state: np.ndarray) -> np.ndarray:
+            inputs = command(state)
+            s = np.asarray(state, float)
+            prediction = planner.pmap.next_vlo(s, inputs)
+            log.append((s, np.asarray(inputs, float), prediction, planner.pmap.local(s)[3]))
+            return inputs
+
+        planner.command = logged
+        return ctl
+
+    run = walk(None, seed=seed, max_time=push.time + 12.0, wrap=logging, push=push)
+    return log, run
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--impulse", type=float, default=20.0, help="N s, forward")
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(6)))
+    ap.add_argument("--push-shifts", type=float, nargs="+", default=(-4.0, -2.0, 0.0, 2.0, 4.0),
+                    help="push times (ms) from the mid-stance VLO")  # fmt: skip
+    args = ap.parse_args(argv)
+    by_stride: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for seed in args.seeds:
+        mid = mid_stance_time(seed)
+        for shift in args.push_shifts:
+            log, _ = planned_strides(seed, TorsoPush(args.impulse, mid + 1e-3 * shift))
+            for k in range(len(log) - 1):
+                state, inputs, prediction, mean_input = log[k]
+                miss = (log[k + 1][0] - prediction) / MISS_SCALE
+                by_stride.setdefault(k + 1, []).append((miss, (inputs - mean_input) / TRUST))
+    if not by_stride:
+        print("the planner planned no two VLOs in a row: nothing to compare")
+        return 0
+    print(f"{args.impulse:g} N s, {len(args.seeds)} seeds x {len(args.push_shifts)} push times")
+    print("stride: the next VLO's miss, mean (sd), in bands (y, beta, E); input offset / TRUST")
+    for k, rows in sorted(by_stride.items()):
+        miss = np.array([r[0] for r in rows])
+        offset = np.array([r[1] for r in rows])
+        cells = zip(miss.mean(0), miss.std(0), strict=True)
+        print(f"  {k} -> {k + 1} (n {len(rows)}): "
+              + "  ".join(f"{m:+.2f} ({s:.2f})" for m, s in cells)
+              + "; offsets " + " ".join(f"{o:+.2f}" for o in offset.mean(0)))  # fmt: skip
+    miss = np.array([r[0] for rows in by_stride.values() for r in rows])
+    offset = np.array([r[1] for rows in by_stride.values() for r in rows])
+    design = np.hstack([offset * TRUST / INPUT_SCALE, np.ones((len(offset), 1))])
+    coef, *_ = np.linalg.lstsq(design, miss, rcond=None)
+    left = miss - design @ coef
+    rms = np.sqrt(np.mean(miss**2, axis=0))
+    rest = np.sqrt(np.mean(left**2, axis=0))
+    print("miss rms " + " ".join(f"{v:.2f}" for v in rms) + "; left by a linear fit on"
+          " the input offsets " + " ".join(f"{v:.2f}" for v in rest))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
