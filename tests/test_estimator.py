@@ -265,10 +265,11 @@ def test_the_compiled_filter_steps_are_the_filters_matrix_equations():
     np.testing.assert_allclose(cov, i_kh @ cov0 @ i_kh.T + k @ r @ k.T, rtol=1e-9, atol=1e-12)
 
 
-def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit():
+def test_the_compiled_stance_measurement_is_the_encoders_kinematics_and_measures_update():
     """stance_measure forms (x - fx, z - fz, vx, vz) from the encoders' foot vector and
-    the foot's roll as the Python arithmetic does, and updates as measure does: the same
-    bits (the kinematics themselves are checked by the estimator tracking the true state)."""
+    the foot's roll as the Python arithmetic does (the same bits; the kinematics themselves
+    are checked by the estimator tracking the true state), and its written-out update
+    (Cholesky gain, Joseph form) is measure's with the general H and R within round-off."""
     from types import SimpleNamespace
 
     from controllers.hopper import estimator_kernels as kernels
@@ -306,8 +307,9 @@ def test_the_compiled_stance_measurement_is_the_encoders_kinematics_bit_for_bit(
         lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius])
         kernels.stance_measure(got_s, got_c, o.joint_pos, o.joint_vel, lengths, psi0, got_y, rm)
         assert got_y.tolist() == y.tolist()
-        # bytes: the same bits, the signs of zeros included
-        assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
+        scale = np.abs(want_c).max()
+        np.testing.assert_allclose(got_c, want_c, rtol=0.0, atol=1e-12 * scale)
+        np.testing.assert_allclose(got_s, want_s, rtol=1e-12, atol=1e-12 * np.abs(want_s).max())
 
 
 def test_the_fused_filter_step_is_predict_then_the_stance_measurement_bit_for_bit():

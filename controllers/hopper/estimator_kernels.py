@@ -3,8 +3,9 @@ kernels, in place on the 8-state vector and its covariance: an 8 x 8 filter in N
 spends its time in array calls (~25 us a control call), these take ~2 us.
 :func:`stance_measure` forms the stance measurement from the encoders in the same
 compiled call (the Python arithmetic it replaced, in the same order: the same bits), and
-updates with :func:`stance_update`, :func:`measure` for that measurement's H with the
-products by H written out (~1 us less a stance call, the same bits);
+updates with :func:`stance_update`, :func:`measure` for that measurement's H written out
+as loops (a Cholesky solve, the Joseph form's products: about 2 us less a stance call
+than the BLAS and LAPACK calls, within round-off of them);
 :func:`filter_step` is a stance call's prediction and measurement in one call;
 :func:`imu_predict` and :func:`imu_step` take the IMU's reading as its array and form
 the prediction's inputs from it (the Python arithmetic they replaced, in the same order).
@@ -12,8 +13,9 @@ the prediction's inputs from it (the Python arithmetic they replaced, in the sam
 State order: hip x, z, vx, vz; accelerometer bias x, z; stance foot centre x, z. Units:
 m, m/s, m/s^2, s. ``tests/test_estimator.py`` checks :func:`predict` and :func:`measure`
 against the filter's matrix equations written out in NumPy, :func:`stance_measure`
-against :func:`measure`, :func:`filter_step` against its two steps and :func:`imu_step`
-and :func:`imu_predict` against :func:`filter_step` and :func:`predict`, bit for bit.
+against :func:`measure` (its measurement bit for bit, its update within 1e-12), and
+:func:`filter_step` against its two steps and :func:`imu_step` and :func:`imu_predict`
+against :func:`filter_step` and :func:`predict`, bit for bit.
 """
 
 from __future__ import annotations
@@ -93,44 +95,93 @@ def foot_vector(joint_pos, joint_vel, lengths):  # pragma: no cover
 @njit(cache=True)
 def stance_update(state, cov, y, r):  # pragma: no cover - compiled
     """:func:`measure` for the stance measurement's own H, ``y = (x - fx, z - fz, vx, vz)``
-    (state entries 0 - 6, 1 - 7, 2, 3), with ``r`` the diagonal 4 x 4 R: the same bits.
+    (state entries 0 - 6, 1 - 7, 2, 3), with ``r`` the diagonal 4 x 4 R, written out:
+    the same equations (the gain ``K = P H^T S^-1`` from a Cholesky factor of the 4 x 4
+    ``S = H P H^T + R``, and the Joseph form), within round-off of :func:`measure`.
 
-    A product with that H (entries 0 and +-1, at most two nonzero a row) is one sum of one
-    or two terms in any order, so it is written out; the dense products (the gain times the
-    innovation, the Joseph form's, ``K R K^T``) and the solve stay the BLAS/LAPACK calls of
-    :func:`measure`. ``+ 0.0`` turns a -0 into the +0 a BLAS sum of zeros gives.
+    With this H, ``(I - K H) P = P - K (P H^T)^T`` (P symmetric) and ``(I - K H) P
+    (I - K H)^T + K R K^T = T + (K R - T H^T) K^T`` for ``T = (I - K H) P``: about 600
+    multiplications, where the BLAS and LAPACK calls of :func:`measure` cost several us a
+    stance call in their overheads and copies.
     """
     n = cov.shape[0]
     ph = np.empty((n, 4))  # P H^T
     for i in range(n):
         ph[i, 0] = cov[i, 0] - cov[i, 6]
         ph[i, 1] = cov[i, 1] - cov[i, 7]
-        ph[i, 2] = cov[i, 2] + 0.0
-        ph[i, 3] = cov[i, 3] + 0.0
+        ph[i, 2] = cov[i, 2]
+        ph[i, 3] = cov[i, 3]
     s = np.empty((4, 4))  # H P H^T + R
     for j in range(4):
         s[0, j] = (ph[0, j] - ph[6, j]) + r[0, j]
         s[1, j] = (ph[1, j] - ph[7, j]) + r[1, j]
-        s[2, j] = (ph[2, j] + 0.0) + r[2, j]
-        s[3, j] = (ph[3, j] + 0.0) + r[3, j]
-    gain = np.linalg.solve(s, ph.T).T
+        s[2, j] = ph[2, j] + r[2, j]
+        s[3, j] = ph[3, j] + r[3, j]
+    low = np.zeros((4, 4))  # S = L L^T (S is symmetric positive definite: R is)
+    for j in range(4):
+        d = s[j, j]
+        for k in range(j):
+            d -= low[j, k] * low[j, k]
+        if not d > 0.0:
+            measure_fallback(state, cov, y, r)
+            return
+        low[j, j] = math.sqrt(d)
+        for i in range(j + 1, 4):
+            v = s[i, j]
+            for k in range(j):
+                v -= low[i, k] * low[j, k]
+            low[i, j] = v / low[j, j]
+    gain = np.empty((n, 4))  # row i: S k_i = (P H^T)_i, S symmetric
+    z = np.empty(4)
+    for i in range(n):
+        for j in range(4):
+            v = ph[i, j]
+            for k in range(j):
+                v -= low[j, k] * z[k]
+            z[j] = v / low[j, j]
+        for j in range(3, -1, -1):
+            v = z[j]
+            for k in range(j + 1, 4):
+                v -= low[k, j] * gain[i, k]
+            gain[i, j] = v / low[j, j]
     innovation = np.empty(4)
     innovation[0] = y[0] - (state[0] - state[6])
     innovation[1] = y[1] - (state[1] - state[7])
-    innovation[2] = y[2] - (state[2] + 0.0)
-    innovation[3] = y[3] - (state[3] + 0.0)
-    state += gain @ innovation
-    i_kh = np.empty((n, n))  # I - K H
-    kr = np.empty((n, 4))  # K R
+    innovation[2] = y[2] - state[2]
+    innovation[3] = y[3] - state[3]
+    for i in range(n):
+        v = 0.0
+        for k in range(4):
+            v += gain[i, k] * innovation[k]
+        state[i] += v
+    t = np.empty((n, n))  # (I - K H) P = P - K (P H^T)^T
     for i in range(n):
         for j in range(n):
-            i_kh[i, j] = 1.0 if i == j else 0.0
-        for j in range(4):
-            i_kh[i, j] -= gain[i, j] + 0.0
-            kr[i, j] = gain[i, j] * r[j, j] + 0.0
-        i_kh[i, 6] -= -gain[i, 0] + 0.0
-        i_kh[i, 7] -= -gain[i, 1] + 0.0
-    cov[:, :] = i_kh @ cov @ i_kh.T + kr @ gain.T
+            v = cov[i, j]
+            for k in range(4):
+                v -= gain[i, k] * ph[j, k]
+            t[i, j] = v
+    c = np.empty((n, 4))  # K R - T H^T
+    for i in range(n):
+        c[i, 0] = gain[i, 0] * r[0, 0] - (t[i, 0] - t[i, 6])
+        c[i, 1] = gain[i, 1] * r[1, 1] - (t[i, 1] - t[i, 7])
+        c[i, 2] = gain[i, 2] * r[2, 2] - t[i, 2]
+        c[i, 3] = gain[i, 3] * r[3, 3] - t[i, 3]
+    for i in range(n):
+        for j in range(n):
+            v = t[i, j]
+            for k in range(4):
+                v += c[i, k] * gain[j, k]
+            cov[i, j] = v
+
+
+@njit(cache=True)
+def measure_fallback(state, cov, y, r):  # pragma: no cover - compiled
+    """:func:`measure` with the stance measurement's H: for an S whose Cholesky factor
+    fails in round-off (never met; R alone keeps S positive definite)."""
+    hm = np.zeros((4, cov.shape[0]))
+    hm[0, 0], hm[0, 6], hm[1, 1], hm[1, 7], hm[2, 2], hm[3, 3] = 1.0, -1.0, 1.0, -1.0, 1.0, 1.0
+    measure(state, cov, y, hm, r)
 
 
 @njit(cache=True)
