@@ -178,6 +178,22 @@ def test_hop_wires_the_measured_map_into_controller_and_observation():
     assert run.summary["map_error"] == 0.005
     blind = hop("default", seed=6, map_error=0.005, blind=True, max_time=0.5)
     assert blind.driver is blind.controller  # blind stays blind: no map to perturb
+    # The plans know the map's stated sd: a foothold's distance to a nosing is off by
+    # that and by the foothold's own sd, so both widen the margin the plans prefer.
+    planner = run.controller.planner
+    assert planner.map_sd == 0.005
+    assert planner.edge_sd() == pytest.approx(math.hypot(planner.foothold_sd, 0.005))
+    exact = hop("default", seed=6, max_time=0.5).controller.planner
+    assert exact.map_sd == 0.0 and exact.edge_sd() == exact.foothold_sd
+    assert planner.preferred_margin() > exact.preferred_margin()
+
+
+def test_human_stairs_with_a_surveyed_map_keep_the_piston_off_the_top_nosing():
+    """Human stairs, estimator, 5 mm map error, seed 18: with plans that took the map as
+    exact the lower piston touched the top nosing (x = 4.96 m) at 13.2 s; the plans now
+    prefer footholds the map's sd further off the nosings, and the run completes."""
+    run = hop("stairs_human", seed=18, estimator=True, map_error=0.005)
+    assert run.summary["status"] == "completed", run.summary["message"]
 
 
 @pytest.mark.parametrize("flag, value", [("--map-error", "-0.01"), ("--map-error", "0.2")])

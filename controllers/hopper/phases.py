@@ -68,7 +68,9 @@ class PhaseController(StanceThrust):
     :class:`AnchorCalibration` (default: the stored one when it is for ``leg``, else the
     uncalibrated prior); ``shank_radius`` (m): the shank's collision radius the stairs
     plans keep off the nosings (:func:`leg_sim.leg_params.shank_radius` of the compiled
-    leg; None: the default design's). ``LegParams`` carries no collision geometry.
+    leg; None: the default design's); ``map_sd`` (m): the stated sd of a surveyed course
+    map's nosing positions (0: exact), which the stairs plans keep off the nosings too.
+    ``LegParams`` carries no collision geometry.
     """
 
     def __init__(
@@ -80,6 +82,7 @@ class PhaseController(StanceThrust):
         deadbeat=None,
         calibration: AnchorCalibration | None = None,
         shank_radius: float | None = None,
+        map_sd: float = 0.0,
     ):
         self.leg = leg
         self.calibration = calibration or AnchorCalibration.for_leg(leg)
@@ -96,6 +99,7 @@ class PhaseController(StanceThrust):
             self.deadbeat,
             edges,
             shank_radius=shank_radius,
+            map_sd=map_sd,
         )
         self.losses = StanceLosses.for_leg(leg, self.template)
         self.fit = ResidualFit(gain=self.gains.fit_gain)

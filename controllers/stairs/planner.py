@@ -44,14 +44,24 @@ class FootholdPlanner:
     fitted ``template`` (``SlipParams``), ``calibration`` and ``deadbeat`` (a callable
     with :func:`running_deadbeat`'s signature). ``edges``: stair edges (m) to keep
     footholds off, None: found on the map. ``shank_radius`` (m): the compiled leg's
-    (:func:`leg_sim.leg_params.shank_radius`; None: the design's). :meth:`reset` takes
-    the course map."""
+    (:func:`leg_sim.leg_params.shank_radius`; None: the design's). ``map_sd`` (m): the
+    stated sd of the map's nosing positions (a surveyed map; 0: exact). :meth:`reset`
+    takes the course map."""
 
     def __init__(
-        self, leg, gains, template, calibration, deadbeat, edges=None, shank_radius=None
+        self,
+        leg,
+        gains,
+        template,
+        calibration,
+        deadbeat,
+        edges=None,
+        shank_radius=None,
+        map_sd: float = 0.0,
     ) -> None:
         self.leg = leg
         self.shank_radius = shank_radius
+        self.map_sd = float(map_sd)
         self._gains = gains
         self.template = template
         self.calibration = calibration
@@ -83,21 +93,27 @@ class FootholdPlanner:
             self.terrain_map, self.energy, self.leg, gains, shank_radius=self.shank_radius
         )
 
+    def edge_sd(self) -> float:
+        """The sd (m) of a planned foothold's distance to a nosing: the foothold's own
+        (:attr:`foothold_sd`) and the map's nosing position (:attr:`map_sd`), independent."""
+        return math.hypot(self.foothold_sd, self.map_sd)
+
     def preferred_margin(self) -> float:
         """The margin (m) off the stair edges the stairs plans prefer: the gains' nosing
-        margin, plus :data:`MARGIN_SDS` sd of the foothold less :data:`MARGIN_SLACK` when
-        that is more (a noisy state estimate; :func:`controllers.stairs.search.edge_cost`)."""
-        extra = MARGIN_SDS * self.foothold_sd - MARGIN_SLACK
+        margin, plus :data:`MARGIN_SDS` sd of the foothold's distance to the edge
+        (:meth:`edge_sd`) less :data:`MARGIN_SLACK` when that is more (a noisy state
+        estimate, a surveyed map; :func:`controllers.stairs.search.edge_cost`)."""
+        extra = MARGIN_SDS * self.edge_sd() - MARGIN_SLACK
         return self.gains.nosing_margin + (extra if extra > 0.0 else 0.0)
 
     def set_foothold_sd(self, sd: float) -> None:
         """The sd (m) of where a planned foot lands, from the state estimate's noise: the
         plans from now on prefer :meth:`preferred_margin` off the stair edges and stance
-        sweeps :data:`SWEEP_SDS` sd clear of the nosing ahead."""
+        sweeps :data:`SWEEP_SDS` sd (:meth:`edge_sd`) clear of the nosing ahead."""
         self.foothold_sd = float(sd) if math.isfinite(sd) and sd > 0.0 else 0.0
         if self.stairs is not None:
             self.stairs.set_preferred_margin(self.preferred_margin())
-            self.stairs.set_sweep_margin(SWEEP_SDS * self.foothold_sd)
+            self.stairs.set_sweep_margin(SWEEP_SDS * self.edge_sd())
 
     def reset(self, terrain) -> None:
         """Start a run on the course map ``terrain(x)`` (m; None: blind)."""

@@ -123,9 +123,10 @@ def hop(
     if gains is None:
         gains = PhaseGains(target_apex=apex, target_speed=speed)
     seen, edges = _course_map(crs, blind, map_error, seed)
-    ctl = _controller(physics, leg, gains, edges, leg_edit)
+    surveyed = map_error if seen is not None and seen.dx.size else 0.0  # nosings moved
+    ctl = _controller(physics, leg, gains, edges, leg_edit, map_sd=surveyed)
     launch = (x0, float(crs.height(x0)) + apex, speed, 0.0)  # what set_apex_state set
-    driver = _driver(ctl, leg, launch, float(crs.height(x0)), estimator, seen, map_error)
+    driver = _driver(ctl, leg, launch, float(crs.height(x0)), estimator, seen, surveyed)
     cfg_kw = dict(max_time=max_time, seed=seed, **sensor_noise())
     cfg_kw.update({"sensing": "imu"} if estimator else {})
     cfg_kw.update(config_overrides or {})
@@ -160,9 +161,10 @@ def _max_time(course, speed: float, max_time: float | None) -> float:
     return check_real("max_time", max_time, lo=0.0, hi=1e5, lo_open=True)
 
 
-def _controller(physics, leg, gains, edges, leg_edit):
+def _controller(physics, leg, gains, edges, leg_edit, map_sd=0.0):
     """The phase controller for the compiled leg ``physics`` (its ``LegParams`` ``leg``, its
-    shank for the stairs plans, a calibration made for the design ``leg_edit``)."""
+    shank for the stairs plans, a calibration made for the design ``leg_edit``; the map's
+    stated nosing sd ``map_sd``, m)."""
     from controllers.hopper.phases import PhaseController
     from leg_sim.commands.calibrate import calibration_for
     from leg_sim.leg_params import shank_radius
@@ -173,6 +175,7 @@ def _controller(physics, leg, gains, edges, leg_edit):
         edges=edges,
         calibration=calibration_for(leg, leg_edit),
         shank_radius=shank_radius(physics),
+        map_sd=map_sd,
     )
 
 
@@ -207,16 +210,16 @@ def _course_end(course) -> float | None:
     return end(course)
 
 
-def _driver(ctl, leg, launch, start_ground: float, estimator: bool, seen, map_error: float):
+def _driver(ctl, leg, launch, start_ground: float, estimator: bool, seen, surveyed: float):
     """The controller the rollout runs: ``ctl``, behind the state estimator (launched
-    from ``launch``: hip x, z, vx, vz) when ``estimator``, behind the measured map
-    ``seen`` when there is one."""
+    from ``launch``: hip x, z, vx, vz; ``surveyed``: the sd, m, of the measured map's
+    nosings, 0 when they are exact) when ``estimator``, behind the measured map ``seen``
+    when there is one."""
     driver = ctl
     if estimator:
         from controllers.hopper.estimating import EstimatingController
         from controllers.hopper.estimator import EstimatorTuning
 
-        surveyed = map_error if seen is not None and seen.dx.size else 0.0  # nosings moved
         tuning = EstimatorTuning(map_sd=max(surveyed, EstimatorTuning.map_sd))
         driver = EstimatingController(ctl, leg, launch, start_ground=start_ground, tuning=tuning)
     if seen is not None:
