@@ -15,7 +15,11 @@ def learn_from_stance(prev, vx: float, ground: float, tp, cal, fit) -> None:
     m the ground it left) and update the residual ``fit`` (template ``tp``, calibration
     ``cal``): the reached apex against the
     template's step for the energy the calibrated model says was delivered, at the
-    measured touchdown angle and landing ground, plus the calibrated apex offset.
+    measured touchdown angle and landing ground, plus the calibrated apex offset. A plan
+    made from a flight drifting backwards leaves the fit as it is: the template cannot
+    run backwards, its step from the speed clipped at 0 is not the anchor's, and the
+    miss (a stairs stall: 2.2 m/s predicted, 0.8 m/s reached) would teach the fit a
+    speed offset of -0.7 m/s that the next plans then step with.
     """
     # The template's energy change from the apex before to the ballistic apex after
     # (heights from a common datum: the grounds they were measured above).
@@ -26,6 +30,8 @@ def learn_from_stance(prev, vx: float, ground: float, tp, cal, fit) -> None:
     prev.model_energy = model
     alpha = prev.touchdown_angle if math.isfinite(prev.touchdown_angle) else prev.alpha
     land = prev.foothold_ground if math.isfinite(prev.foothold_ground) else prev.landing_ground
+    if prev.drifting_back:
+        return
     step = template_step(tp, prev.apex_height, prev.speed, alpha, land - prev.ground, model)
     if math.isfinite(step.apex_height):
         offset = cal.apex_height_offset(step.speed)

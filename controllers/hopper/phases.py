@@ -388,6 +388,7 @@ class PhaseController(StanceThrust):
             x, y, vx, time, self._ground, self.fit, stride, liftoff_vx=self._liftoff_vx
         )
         rec.phases.append(self.phase)  # the phase the plan was made in
+        rec.drifting_back = self._liftoff_vx < 0.0
         self.hops.append(rec)
         self._current = rec
         self._alpha = rec.alpha

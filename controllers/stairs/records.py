@@ -38,6 +38,8 @@ class HopRecord:
     thrust: float = 0.0  #: thrust commanded from the bottom of stance (N)
     saturated: bool = False  #: the stance asked the thrust for more than its limit
     replanned: bool = False  #: planned again at the apex (the flight left the liftoff plan)
+    #: planned from a flight drifting backwards (its forward speed, ``speed``, clipped at 0)
+    drifting_back: bool = False
     thrust_work: float = math.nan  #: the thrust's work as the stance model reckons it (J)
     bottom_compression: float = math.nan  #: the upper spring's sensed compression at the bottom (m)
     loss_impact: float = math.nan  #: the foot impact's loss estimate at touchdown (J)
