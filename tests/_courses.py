@@ -1,5 +1,16 @@
-"""A course with one of every segment kind, shared by the terrain tests: flat, slopes up
-and down, stairs up and down and a seeded rough piece, so each piece's ends meet others."""
+"""Courses shared by the tests: one with every segment kind (the terrain tests: flat,
+slopes up and down, stairs up and down and a seeded rough piece, so each piece's ends
+meet others), and the built-in human stairs' geometry as its course file gives it (the
+stairs planner's tests)."""
+
+from leg_sim.terrain import load_course
+
+_HUMAN = load_course("stairs_human")
+_HUMAN_UP = next(s for s in _HUMAN.segments if s.kind == "stairs" and s.rise > 0)
+#: The built-in stairs_human course: riser and tread (m) of its flight up, and the x (m)
+#: of its top nosing (the last riser up).
+HUMAN_RISE, HUMAN_TREAD = _HUMAN_UP.rise, _HUMAN_UP.tread
+HUMAN_TOP_NOSING = float(_HUMAN.nosings()[_HUMAN_UP.count - 1, 0])
 
 EVERY_KIND = {
     "name": "mixed",

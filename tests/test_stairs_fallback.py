@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from _courses import HUMAN_RISE, HUMAN_TOP_NOSING, HUMAN_TREAD
 
 from controllers.stairs.params import SAFE_SPEED_MISS, STAIR_REACH
 from leg_sim.commands.hop import hop
@@ -52,13 +53,7 @@ def test_no_moved_foothold_is_predicted_far_above_the_stairs_speed(noisy_run):
         assert not r.fitted_speed > pl.target_speed(r.apex_x) + SAFE_SPEED_MISS, r
 
 
-RISE, TREAD, TOP_NOSING = 0.17, 0.28, 4.96  # m, the built-in stairs_human course
-
-
-@pytest.fixture(scope="module")
-def human_stairs_controller():
-    """A controller reset on the known stairs_human course (8 x 17 cm / 28 cm up)."""
-    return hop("stairs_human", speed=1.0, max_time=0.05).controller
+RISE, TREAD, TOP_NOSING = HUMAN_RISE, HUMAN_TREAD, HUMAN_TOP_NOSING  # m
 
 
 @pytest.mark.parametrize("treads_below_top", [1, 2, 4])

@@ -9,18 +9,13 @@ import math
 
 import numpy as np
 import pytest
+from _courses import HUMAN_RISE
 
 from controllers.hopper.template_fit import template_step
 from controllers.stairs import map_queries as mq
 from leg_sim.commands.hop import hop
 
-RISE = 0.17  # m, the built-in stairs_human course
-
-
-@pytest.fixture(scope="module")
-def human_stairs_controller():
-    """A controller reset on the known stairs_human course (8 x 17 cm / 28 cm up and down)."""
-    return hop("stairs_human", speed=1.0, max_time=0.05).controller
+RISE = HUMAN_RISE  # m
 
 
 # Apex states (x m, height above the tread m, speed m/s, tread level) met in noisy
