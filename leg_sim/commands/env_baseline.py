@@ -32,10 +32,9 @@ def baseline_policy(env, *, target_apex: float = 1.1):
     """The phase controller as a policy of ``env`` (a hopping task of ``leg_sim.env``),
     aiming at apexes ``target_apex`` m above the ground at the task's target speed."""
     from controllers.hopper.env_policy import EnvPhasePolicy
-    from controllers.hopper.phases import PhaseController, PhaseGains
-    from leg_sim.commands.calibrate import calibration_for
+    from controllers.hopper.phases import PhaseGains
+    from leg_sim.commands.hop import phase_controller
     from leg_sim.env_tasks.drives import command_gears, drive_force_limits
-    from leg_sim.leg_params import shank_radius
     from leg_sim.physics import leg_params
 
     physics, task = env.physics, env.task
@@ -43,13 +42,7 @@ def baseline_policy(env, *, target_apex: float = 1.1):
     gains = PhaseGains(target_apex=target_apex, target_speed=task.target_speed)
     course = physics.course
     edges = course.nosings()[:, 0]  # the known course's stair edges (m), as `hop` uses them
-    ctl = PhaseController(
-        leg,
-        gains,
-        edges=edges,
-        calibration=calibration_for(leg),
-        shank_radius=shank_radius(physics),
-    )
+    ctl = phase_controller(physics, leg, gains, edges)
     limits = drive_force_limits(physics)
     return EnvPhasePolicy(
         ctl,

@@ -124,7 +124,7 @@ def hop(
         gains = PhaseGains(target_apex=apex, target_speed=speed)
     seen, edges = _course_map(crs, blind, map_error, seed)
     surveyed = map_error if seen is not None and seen.dx.size else 0.0  # nosings moved
-    ctl = _controller(physics, leg, gains, edges, leg_edit, map_sd=surveyed)
+    ctl = phase_controller(physics, leg, gains, edges, leg_edit, map_sd=surveyed)
     launch = (x0, float(crs.height(x0)) + apex, speed, 0.0)  # what set_apex_state set
     driver = _driver(ctl, leg, launch, float(crs.height(x0)), estimator, seen, surveyed)
     cfg_kw = dict(max_time=max_time, seed=seed, **sensor_noise())
@@ -161,7 +161,7 @@ def _max_time(course, speed: float, max_time: float | None) -> float:
     return check_real("max_time", max_time, lo=0.0, hi=1e5, lo_open=True)
 
 
-def _controller(physics, leg, gains, edges, leg_edit, map_sd=0.0):
+def phase_controller(physics, leg, gains, edges, leg_edit=None, map_sd: float = 0.0):
     """The phase controller for the compiled leg ``physics`` (its ``LegParams`` ``leg``, its
     shank for the stairs plans, a calibration made for the design ``leg_edit``; the map's
     stated nosing sd ``map_sd``, m)."""
