@@ -17,6 +17,8 @@ Run ``python scripts/walk_push_residuals.py`` (about a minute for 30 pushes).
 from __future__ import annotations
 
 import argparse
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 
@@ -25,11 +27,13 @@ from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
 
 
-def mid_stance_time(seed: int, near: float = 5.0) -> float:
-    """The time (s) of the unpushed walk's VLO nearest ``near`` (s)."""
-    run = walk(None, seed=seed, max_time=near + 1.0)
-    times = np.array([r.time for r in run.controller.planner.records])
-    return float(times[np.argmin(np.abs(times - near))])
+def _recovery_script():
+    """``scripts/walk_push_recovery.py``, whose push times these pushes share."""
+    here = Path(__file__).with_name("walk_push_recovery.py")
+    spec = importlib.util.spec_from_file_location("walk_push_recovery", here)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def planned_strides(seed: int, push: TorsoPush):
@@ -65,8 +69,9 @@ def main(argv=None) -> int:
                     help="push times (ms) from the mid-stance VLO")  # fmt: skip
     args = ap.parse_args(argv)
     by_stride: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+    mid_stance_time = _recovery_script().mid_stance_time
     for seed in args.seeds:
-        mid = mid_stance_time(seed)
+        mid = mid_stance_time(None, seed)
         for shift in args.push_shifts:
             log, _ = planned_strides(seed, TorsoPush(args.impulse, mid + 1e-3 * shift))
             for k in range(len(log) - 1):

@@ -28,10 +28,10 @@ def learn_from_stance(prev, vx: float, ground: float, tp, cal, fit) -> None:
     )
     model = cal.delivered(prev.thrust_work, abs(prev.thrust), prev.loss_impact, prev.loss_damping)
     prev.model_energy = model
-    alpha = prev.touchdown_angle if math.isfinite(prev.touchdown_angle) else prev.alpha
-    land = prev.foothold_ground if math.isfinite(prev.foothold_ground) else prev.landing_ground
     if prev.drifting_back:
         return
+    alpha = prev.touchdown_angle if math.isfinite(prev.touchdown_angle) else prev.alpha
+    land = prev.foothold_ground if math.isfinite(prev.foothold_ground) else prev.landing_ground
     step = template_step(tp, prev.apex_height, prev.speed, alpha, land - prev.ground, model)
     if math.isfinite(step.apex_height):
         offset = cal.apex_height_offset(step.speed)

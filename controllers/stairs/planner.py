@@ -330,8 +330,7 @@ class FootholdPlanner:
         the nearest safe one whose step (with the energy for ``target``, or where none
         reaches it the ``energy`` planned, J) is not predicted more than SAFE_SPEED_MISS
         above ``speed`` where two risers up lie within STAIR_REACH of its foothold, else
-        the nearest safe one. Returns (alpha, foot x) or (None,
-        None)."""
+        the nearest safe one. Returns (alpha, foot x) or (None, None)."""
         l0, grav = self.leg.l0, self.leg.gravity
         t = self.terrain_map.terrain
         nearest = first = (None, None)
