@@ -22,7 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.walker.push_map import INPUT_SCALE, MISS_SCALE, TRUST
+from controllers.walker.push_map import (
+    INPUT_SCALE,
+    MISS_SCALE,
+    TRUST,
+    PushMap,
+    PushPlanner,
+    load_push_map,
+)
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
 
@@ -36,14 +43,16 @@ def _recovery_script():
     return mod
 
 
-def planned_strides(seed: int, push: TorsoPush):
+def planned_strides(seed: int, push: TorsoPush, pmap: PushMap | None = None):
     """(per VLO the push planner planned in the walk pushed by ``push``: (state, inputs,
     the map's prediction of the next VLO, the mean input of the strides near the state)
     in the map's units (m, rad, J; rad, J, m); the walk's run, as walked without the
-    log)."""
+    log), the planner on ``pmap`` (None: the stored map)."""
     log: list[tuple[np.ndarray, ...]] = []
 
     def logging(ctl):
+        if pmap is not None:
+            ctl.planner.push = PushPlanner(pmap)
         planner = ctl.planner.push
         command = planner.command
 
@@ -67,13 +76,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=list(range(6)))
     ap.add_argument("--push-shifts", type=float, nargs="+", default=(-4.0, -2.0, 0.0, 2.0, 4.0),
                     help="push times (ms) from the mid-stance VLO")  # fmt: skip
+    ap.add_argument("--map", default=None, help="a push map file (default: the stored one)")
     args = ap.parse_args(argv)
+    pmap = load_push_map(Path(args.map)) if args.map else None
     by_stride: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
     mid_stance_time = _recovery_script().mid_stance_time
     for seed in args.seeds:
         mid = mid_stance_time(None, seed)
         for shift in args.push_shifts:
-            log, _ = planned_strides(seed, TorsoPush(args.impulse, mid + 1e-3 * shift))
+            push = TorsoPush(args.impulse, mid + 1e-3 * shift)
+            log, _ = planned_strides(seed, push, pmap)
             for k in range(len(log) - 1):
                 state, inputs, prediction, mean_input = log[k]
                 miss = (log[k + 1][0] - prediction) / MISS_SCALE
