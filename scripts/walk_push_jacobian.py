@@ -15,11 +15,13 @@ the first ``--strides`` VLOs the push planner plans:
    walked again from the start with one input at that VLO moved by +-``--step`` of
    ``TRUST`` (only up: the brake at 0) and everything else the walk's own; the central
    difference of the next VLO (y, beta, E) per unit input (about the planned input, or
-   with ``--at-mean`` about the mean input of the map's strides there) against the local fit's input
-   Jacobian (:meth:`controllers.walker.push_map.PushMap.local`), both as the next VLO's
-   change (units of ``MISS_SCALE``) for an input change of one ``TRUST``.
+   with ``--at-mean`` about the mean input of the map's strides there) against the
+   local fit's input Jacobian (:meth:`controllers.walker.push_map.PushMap.local`) about
+   the strides' mean input and about the input the response is measured at (its
+   ``about``), all as the next VLO's change (units of ``MISS_SCALE``) per ``TRUST`` of
+   input.
 
-Run ``python scripts/walk_push_jacobian.py`` (about 5 minutes on two cores for 10 pushes).
+Run ``python scripts/walk_push_jacobian.py`` (2-5 minutes on two cores for its 10 pushes).
 """
 
 from __future__ import annotations
@@ -126,11 +128,34 @@ def probe_push(job) -> list[np.ndarray]:
         at = next(i for i, r in enumerate(recs) if np.array_equal(_vlo(r), state))
         shift = mean_input - inputs if at_mean else np.zeros(3)
         measured = measured_response(seed, push, k, inputs, at, recs, step, shift, pmap)
-        jac = pmap.local(state)[2]
+        jac, near = pmap.local(state)[2], pmap.local(state, about=inputs + shift)[2]
         unit = TRUST[None, :] / MISS_SCALE[:, None]
-        out.append(np.concatenate([neighbourhood(pmap, state, inputs),
-                                   (measured * unit).ravel(), (jac * unit).ravel()]))  # fmt: skip
+        out.append(np.concatenate([neighbourhood(pmap, state, inputs), (measured * unit).ravel(),
+                                   (jac * unit).ravel(), (near * unit).ravel()]))  # fmt: skip
     return out
+
+
+def print_responses(rows: np.ndarray) -> None:
+    """Per input, the next VLO's response (:func:`probe_push`'s rows, one planned VLO)."""
+    meas, fits = rows[:, 8:17], (rows[:, 17:26], rows[:, 26:35])
+    print(
+        "  next VLO (y, beta, E) per TRUST of input, bands: measured mean (sd) | the fit"
+        " about the mean input: mean, rms miss | the fit about the input: mean, rms miss"
+    )
+    for j, name in enumerate(("alpha", "E_goal", "brake")):
+        cols = [3 * i + j for i in range(3)]
+        m = meas[:, cols]
+        cells = []
+        for i in range(3):
+            errs = [f[:, cols[i]] - m[:, i] for f in fits]
+            cells.append(
+                f"{m[:, i].mean():+6.2f} ({m[:, i].std():.2f}) | "
+                + " | ".join(
+                    f"{f[:, cols[i]].mean():+6.2f} {np.sqrt(np.mean(e**2)):.2f}"
+                    for f, e in zip(fits, errs, strict=True)
+                )
+            )
+        print(f"    {name:7s} " + "   ".join(cells))
 
 
 def main(argv=None) -> int:
@@ -151,27 +176,16 @@ def main(argv=None) -> int:
             for seed in args.seeds for shift in args.push_shifts]  # fmt: skip
     with Pool(2) as pool:
         per_push = pool.map(probe_push, work)
-    names = ("alpha", "E_goal", "brake")
     for k in range(args.strides):
         rows = np.array([p[k] for p in per_push if len(p) > k])
         if not len(rows):
             break
-        hood, meas, fit = rows[:, :8], rows[:, 8:17], rows[:, 17:]
+        hood = rows[:, :8]
         print(f"planned VLO {k + 1} (n {len(rows)}): effective strides {hood[:, 0].mean():.1f},"
               f" within TRUST/2 of the planned input {hood[:, 1].mean():.1f}; input sd / TRUST "
               + " ".join(f"{v:.2f}" for v in hood[:, 2:5].mean(0)) + "; R^2 on the state "
               + " ".join(f"{v:.2f}" for v in hood[:, 5:8].mean(0)))  # fmt: skip
-        print(
-            "  next VLO (y, beta, E) per TRUST of input, bands: measured mean (sd) | map mean"
-            " | rms(map - measured)"
-        )
-        for j, name in enumerate(names):
-            cols = [3 * i + j for i in range(3)]
-            m, f = meas[:, cols], fit[:, cols]
-            print(f"    {name:7s} " + "  ".join(
-                f"{a:+6.2f} ({s:.2f}) | {b:+6.2f} | {e:.2f}" for a, s, b, e in zip(
-                    m.mean(0), m.std(0), f.mean(0), np.sqrt(np.mean((f - m) ** 2, 0)),
-                    strict=True)))  # fmt: skip
+        print_responses(rows)
     return 0
 
 

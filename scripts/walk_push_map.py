@@ -6,8 +6,16 @@ fitted locally at each state. They come from forward pushes (impulse drawn from
 0-9) whose first :data:`WINDOW` VLOs after the push get random inputs: the planner's own
 (alpha, E_goal, brake) plus uniform draws within ``--spread``. Round 0 probes about the
 return map's LQR and the landing brake; each later round about the push planner on the
-strides gathered so far (so the strides cover the states that planner visits). Every
-stride from a VLO after the push's end to the next is kept.
+strides gathered so far (so the strides cover the states that planner visits). The
+last ``--wide-rounds`` rounds draw about the planner over ``--wide-spread``, by default
+its whole trust region (:data:`controllers.walker.push_map.TRUST`): the planner works at
+the edge of that region, where the response to an input is not the one about the
+strides' mean input (the E_goal's on the next VLO's energy, 0.06 J/J about the mean and
+0.51 J/J at the planned input at the first planned VLO after 20 N s, the fit 0.24:
+``scripts/walk_push_jacobian.py``), and the local fit about a planned input
+(:meth:`~controllers.walker.push_map.PushMap.local`'s ``about``) needs strides there,
+drawn independently of the state. Every stride from a VLO after the push's end to the
+next is kept; ``--draw-seed`` draws another realisation of the same rounds.
 
 Identification quality: the next VLO of ``--held-out`` further pushed walks (noise seeds
 10-19, random inputs about the final planner) against the local map's prediction, for
@@ -24,7 +32,7 @@ from multiprocessing import Pool
 
 import numpy as np
 
-from controllers.walker.push_map import PUSH_MAP_PATH, PushMap, PushPlanner
+from controllers.walker.push_map import PUSH_MAP_PATH, TRUST, PushMap, PushPlanner
 from controllers.walker.stabiliser import load_return_map
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
@@ -85,12 +93,13 @@ class InputProbe:
 def pushed_walk(job) -> tuple[np.ndarray, str]:
     """(rows of (y, beta, E, alpha, E_goal, brake, next y, next beta, next E) of the
     strides from each VLO after the push's end, the walk's status) of one probed walk;
-    ``job`` = (noise seed, push time s, impulse N s, draw seed, spread, push map or None)."""
-    seed, when, impulse, draw, spread, pmap = job
+    ``job`` = (noise seed, push time s, impulse N s, draw seed, spread, push map or None,
+    the push planner's refits)."""
+    seed, when, impulse, draw, spread, pmap, refits = job
     push = TorsoPush(impulse, when)
 
     def wrap(ctl):
-        planner = PushPlanner(pmap) if pmap is not None else None
+        planner = PushPlanner(pmap, refits) if pmap is not None else None
         ctl.planner.push = InputProbe(ctl, planner, when, spread, draw)
         return ctl
 
@@ -104,11 +113,11 @@ def pushed_walk(job) -> tuple[np.ndarray, str]:
     return np.array(rows).reshape(-1, 9), run.summary["status"]
 
 
-def jobs(first: int, count: int, spread, pmap, seeds: range) -> list[tuple]:
+def jobs(first: int, count: int, spread, pmap, seeds: range, refits: int) -> list[tuple]:
     """``count`` seeded pushes (walk ``first`` on): impulse, phase and draws."""
     rng = np.random.default_rng(first)
     return [(seeds[j % len(seeds)], 4.6 + float(rng.uniform(0.0, 0.46)),
-             float(rng.choice(IMPULSES)), first + j, spread, pmap)
+             float(rng.choice(IMPULSES)), first + j, spread, pmap, refits)
             for j in range(count)]  # fmt: skip
 
 
@@ -146,20 +155,32 @@ def main(argv=None) -> int:
     ap.add_argument("--held-out", type=int, default=30, help="pushed walks to test on")
     ap.add_argument("--spread", type=float, nargs=3, default=(0.01, 5.0, 0.012),
                     help="input draws: alpha rad, E_goal J, brake m")  # fmt: skip
+    ap.add_argument("--refits", type=int, default=0,
+                    help="the probing push planner's refits (PushPlanner.refits)")  # fmt: skip
+    ap.add_argument("--wide-rounds", type=int, default=0,
+                    help="later rounds about the planner, drawn over its trust region")  # fmt: skip
+    ap.add_argument("--wide-spread", type=float, nargs=3, default=tuple(TRUST.tolist()),
+                    help="those rounds' draws (default: the planner's TRUST)")  # fmt: skip
+    ap.add_argument("--draw-seed", type=int, default=0,
+                    help="the rounds' pushes and draws (the held-out ones stay)")  # fmt: skip
     ap.add_argument("--out", default=str(PUSH_MAP_PATH))
     args = ap.parse_args(argv)
     spread = tuple(args.spread)
     about = {"course": "flat", "impulses_n_s": list(IMPULSES), "window_vlos": WINDOW,
-             "spread": list(spread), "walks_per_round": args.walks, "rounds": args.rounds,
+             "spread": list(spread), "wide_spread": list(args.wide_spread),
+             "wide_rounds": args.wide_rounds, "draw_seed": args.draw_seed, "refits": args.refits,
+             "walks_per_round": args.walks, "rounds": args.rounds,
              "script": "scripts/walk_push_map.py", "falls": []}  # fmt: skip
     rows, pmap = np.empty((0, 9)), None
-    for k in range(args.rounds):
-        new, fell = gather(jobs(1000 * (k + 1), args.walks, spread, pmap, range(10)))
+    for k in range(args.rounds + args.wide_rounds):
+        first = 1000 * (k + 1) + 100000 * args.draw_seed
+        drawn = spread if k < args.rounds else tuple(args.wide_spread)
+        new, fell = gather(jobs(first, args.walks, drawn, pmap, range(10), args.refits))
         rows = np.vstack([rows, new])
         about["falls"].append(int(fell))
         pmap = make_map(rows, 1.0, about)
         print(f"round {k}: {len(new)} strides ({fell} walks fell), {len(rows)} in all")
-    test, _ = gather(jobs(90000, args.held_out, spread, pmap, range(10, 20)))
+    test, _ = gather(jobs(90000, args.held_out, spread, pmap, range(10, 20), args.refits))
     scores = {h: prediction_rms(make_map(rows, h, about), test) for h in BANDWIDTHS}
     best = min(BANDWIDTHS, key=lambda h: float(np.sum(scores[h] / [0.0013, 0.03, 3.0])))
     about.update(strides=len(rows), held_out_strides=len(test),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,9 @@ import numpy as np
 from controllers.walker.push_map import (
     LIMITS_HIGH,
     REFERENCE_VLOS,
+    REFITS,
+    TRUST,
+    PushMap,
     PushPlanner,
     load_push_map,
 )
@@ -236,7 +240,7 @@ def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map
     and beta (measured 1.7 mm and 0.033 rad against 4.3 mm and 0.19 rad, 6 strides)."""
     script = _push_map_script()
     rows, status = script.pushed_walk((23, 4.8, 20.0, 424242, (0.01, 5.0, 0.012),
-                                       load_push_map()))  # fmt: skip
+                                       load_push_map(), REFITS))  # fmt: skip
     assert status == "timeout" and len(rows) >= 5
     ours, linear = script.prediction_rms(load_push_map(), rows), script.linear_rms(rows)
     assert np.all(ours[:2] < 0.5 * linear[:2]), (ours, linear)
@@ -245,11 +249,12 @@ def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map
 def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
     """``scripts/walk_push_recovery.py``'s pushes (from the mid-stance VLO nearest 5 s:
     5.053 s on seed 0, 5.055 s on seed 2; 12 s of walking after): 20 N s back within
-    the band after at most 5 strides and 10 N s after at most 4 (measured 2 and 4, 1
-    and 3; all six seeds of the script: 2-4 and 1-3, and with the push 4 or 2 ms
-    earlier or later 3-6 and 1-4; 11-12 and 7-8 with the LQR and the brake alone)."""
+    the band after at most 5 strides and 10 N s after at most 2 (measured 3 and 4, 1
+    and 1; all six seeds of the script: 3-4 and 1, and with the push 4 or 2 ms earlier
+    or later 3-9 and 1-3; without the planner's refits 10 N s took 1-4; 11-12 and 7-8
+    with the LQR and the brake alone)."""
     for seed, when in ((0, 5.053), (2, 5.055)):
-        for impulse, most in ((20.0, 5), (10.0, 4)):
+        for impulse, most in ((20.0, 5), (10.0, 2)):
             push = TorsoPush(impulse, when)
             run = walk(None, seed=seed, max_time=when + 12.0, push=push)
             assert run.summary["status"] == "timeout"
@@ -276,3 +281,54 @@ def test_the_residual_script_logs_the_planned_vlos_in_order_without_changing_the
     assert len(log) >= 3
     for k, (state, *_rest) in enumerate(log):
         assert np.array_equal(state, vlos[first + k])
+
+
+def test_a_fit_about_an_input_follows_a_response_that_bends_across_the_trust_region():
+    """Strides whose next energy answers E_goal only above a hinge (as the push-off
+    does: it cannot take energy out), inputs drawn over the trust region: the fit about
+    the strides' mean input has the chord's slope, the fit about an input past the
+    hinge (:meth:`PushMap.local`'s ``about``) the slope there, and predicts there."""
+    pmap = load_push_map()
+    rng = np.random.default_rng(7)
+    n = 600
+    states = pmap.fixed_point + rng.normal(0.0, 1.0, (n, 3)) * [0.002, 0.02, 2.0]
+    inputs = pmap.nominal + rng.uniform(-1.0, 1.0, (n, 3)) * TRUST
+    goal = inputs[:, 1] - pmap.nominal[1]
+    following = pmap.fixed_point + np.zeros((n, 3))
+    following[:, 2] += 0.5 * np.maximum(goal, 0.0) + 0.5 * (states[:, 2] - pmap.fixed_point[2])
+    fake = PushMap(states, inputs, following, pmap.fixed_point, pmap.nominal, 1.0, {})
+    slope_mean = fake.local(pmap.fixed_point)[2][2, 1]
+    edge = pmap.nominal + [0.0, 0.8 * TRUST[1], 0.0]
+    slope_edge = fake.local(pmap.fixed_point, about=edge)[2][2, 1]
+    assert 0.15 < slope_mean < 0.35 and abs(slope_edge - 0.5) < 0.1, (slope_mean, slope_edge)
+    at_mean = fake.local(pmap.fixed_point)
+    chord = at_mean[0] + at_mean[2] @ (edge - at_mean[3])
+    true = 0.5 * 0.8 * TRUST[1]  # J: 6
+    predicted = fake.next_vlo(pmap.fixed_point, edge)[2] - pmap.fixed_point[2]
+    ours, chords = abs(predicted - true), abs(chord[2] - pmap.fixed_point[2] - true)
+    assert ours < 0.5 and ours < chords / 3.0, (ours, chords)
+
+
+def test_the_jacobian_script_nudges_only_the_planned_vlo_it_is_told():
+    """``scripts/walk_push_jacobian.py`` re-walks a pushed walk with one planned VLO's
+    input moved: unmoved it is the walk itself; moved (E_goal +5 J at the first planned
+    VLO) every VLO up to that one is the same bits and the next one's energy differs."""
+    sys_path = list(sys.path)
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        spec = importlib.util.spec_from_file_location(
+            "walk_push_jacobian", SCRIPTS / "walk_push_jacobian.py"
+        )
+        script = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(script)
+    finally:
+        sys.path[:] = sys_path
+    push, pmap = TorsoPush(20.0, 5.053), load_push_map()
+    plain = walk(None, seed=0, max_time=7.0, push=push).controller.planner.records
+    same = script.nudged_next(0, push, 0, np.zeros(3), 7.0, pmap)
+    moved = script.nudged_next(0, push, 0, np.array([0.0, 5.0, 0.0]), 7.0, pmap)
+    rows = [[(r.time, r.y, r.beta, r.energy) for r in recs] for recs in (plain, same, moved)]
+    assert rows[0] == rows[1]
+    first = next(k for k, r in enumerate(plain) if r.time > push.time + push.duration)
+    assert rows[2][: first + 1] == rows[0][: first + 1]
+    assert abs(rows[2][first + 1][3] - rows[0][first + 1][3]) > 0.5  # J

@@ -26,6 +26,18 @@ At a state x the strides are weighted by exp(-|S^-1 (x_i - x)|^2 / 2 h^2) (S:
 about their weighted mean input: its constant and input Jacobian give the next VLO for
 inputs near the ones the strides there had (:meth:`PushMap.local`).
 
+That response is not affine across the planner's trust region, and the planner works at
+its edge. At the first VLO it plans after a 20 N s push (seeds 0-4, 2 ms either side of
+mid-stance; ``scripts/walk_push_jacobian.py`` re-runs the walk with one input nudged),
+15 J of E_goal raise the next VLO's energy by 7.7 J about the planned input (the
+push-off then works) and by 1.0 J about the strides' mean input, where the fit about
+that mean says 3.6 J (of the 50 strides that weigh there, 4 have inputs within half the
+trust region of the planned ones; their inputs hardly follow the state, R^2 under
+0.4). So with ``about`` an input the fit also weighs the strides by their inputs'
+distance from it (:data:`INPUT_BANDWIDTH`), and the planner makes its plan again on the
+fits about its last plan's inputs (:data:`REFITS` times; each stride's trust region
+stays about its state's mean input).
+
 :class:`PushPlanner` answers a push on that map: from the VLO whose energy first crosses
 the push gate (the controller's, :meth:`WalkController._push_brake`) until the state is
 back within :data:`HANDBACK` of the pre-push gait (or :data:`MAX_STRIDES` VLOs later), each
@@ -43,6 +55,15 @@ energy for beta through the push-off stride after stride (on an earlier map, 8 p
 20 N s at 4.9-5.3 s: back within 4-8 strides, against 3-6 with two steps). The return
 map's LQR plans every other VLO, so an unpushed walk is bit for bit the one without
 this module.
+
+With the refits, of 48 pushes of 20 N s (at the mid-stance VLO nearest 5 s and 2 and 4
+ms either side on seeds 0-5, 2 ms either side on seeds 6-11; counted as
+``scripts/walk_push_recovery.py`` does) 37 are back within 4 strides on the stored map,
+against 26 without; of 10 N s all 48 either way, in 1.5 strides on average against 3.0.
+The map is a large part of it: drawn again by ``scripts/walk_push_map.py`` today (its
+planner has changed since the stored map's rounds) 21 against 17, and with
+``--draw-seed 1`` 24 against 5; maps probed about the refitting planner itself did no
+better (``--refits 2``: 9 of 48; with a round drawn over the whole trust region, 5).
 
 ``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
 walks under this planner with random inputs) into ``models/walk_push_map.json``: 1506
@@ -114,6 +135,11 @@ MAX_STRIDES = 8
 #: beta means differ by under 0.1 band there); the mean of the eight before a push at
 #: 5 s still wanders by about 0.2 band of beta from the 20 s one (seeds 0, 1, 4).
 REFERENCE_VLOS = 8
+#: The width of the input kernel (units of :data:`TRUST`) of a fit about given inputs
+#: (:meth:`PushMap.local`), and how many times the plan is made again on the fits about
+#: the last plan's inputs (:meth:`PushPlanner.command`).
+INPUT_BANDWIDTH = 0.5
+REFITS = 2
 #: Tikhonov weight of the local fits (keeps a fit with few strides near it well posed).
 RIDGE = 1e-3
 
@@ -140,13 +166,18 @@ class PushMap:
                   (self.following - self.fixed_point) / STATE_SCALE)  # fmt: skip
         object.__setattr__(self, "_scaled", scaled)
 
-    def local(self, state: np.ndarray) -> tuple[np.ndarray, ...]:
+    def local(self, state: np.ndarray, about: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """The map fitted at ``state`` (y m, beta rad, E J): (the next VLO's state at the
         strides' weighted mean input, the state Jacobian (3 x 3), the input Jacobian
-        (3 x 3), that mean input), in the map's units (m, rad, J; rad, J, m)."""
+        (3 x 3), that mean input), in the map's units (m, rad, J; rad, J, m). With
+        ``about`` (rad, J, m) the strides are weighted by their inputs' distance from it
+        too (:data:`INPUT_BANDWIDTH`): the fit then holds near those inputs."""
         x, u, nxt = self._scaled
         d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
         w = np.exp(-0.5 * np.sum((x - d) ** 2, axis=1) / self.bandwidth**2)
+        if about is not None:
+            du = (self.inputs - np.asarray(about, float)) / (INPUT_BANDWIDTH * TRUST)
+            w = w * np.exp(-0.5 * np.sum(du**2, axis=1))
         ubar = (w @ u) / w.sum()
         root = np.sqrt(w)[:, None]
         design = np.hstack([x - d, u - ubar, np.ones((len(w), 1))]) * root
@@ -157,8 +188,9 @@ class PushMap:
         return following, state_jacobian, input_jacobian, self.nominal + ubar * INPUT_SCALE
 
     def next_vlo(self, state: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        """The next VLO's (y m, beta rad, E J) from ``state`` under ``inputs``."""
-        following, _, jacobian, ubar = self.local(state)
+        """The next VLO's (y m, beta rad, E J) from ``state`` under ``inputs`` (the fit
+        about those inputs, :meth:`local`)."""
+        following, _, jacobian, ubar = self.local(state, about=inputs)
         return following + jacobian @ (np.asarray(inputs, float) - ubar)
 
     def to_json(self) -> dict:
@@ -212,10 +244,12 @@ def stored_push_planner(fixed_point: np.ndarray, path: Path = PUSH_MAP_PATH):
 
 
 class PushPlanner:
-    """The inputs after a push on ``pmap`` (module doc)."""
+    """The inputs after a push on ``pmap`` (module doc), the plan made ``refits`` times
+    again on the fits about its inputs (:meth:`command`)."""
 
-    def __init__(self, pmap: PushMap):
+    def __init__(self, pmap: PushMap, refits: int = REFITS):
         self.pmap = pmap
+        self.refits = refits
         #: VLOs planned since the push was detected (0: not planning).
         self.strides = 0
         #: The states (y m, beta rad, E J) of the last VLOs not planned here.
@@ -251,28 +285,47 @@ class PushPlanner:
         """(alpha rad, E_goal J, brake m) for the stride from the VLO ``state``: the
         first of the two strides' inputs that bring the next two VLOs to :attr:`target`
         (the nearer one's miss weighted by :data:`NEXT_WEIGHT`) on the map fitted
-        at ``state`` and at the next VLO it predicts (the one-step plan's)."""
-        pmap, weight = self.pmap, 1.0 / MISS_SCALE
+        at ``state`` and at the next VLO it predicts (the one-step plan's); then
+        :attr:`refits` times again on the fits about the last plan's inputs (the map's
+        response to an input is not linear over the trust region), each stride's inputs
+        still held within :data:`TRUST` of the mean input of the strides near its state."""
+        pmap = self.pmap
         first = pmap.local(state)
-        step = self._one_step(first)
-        ahead = first[0] + first[2] @ (step * INPUT_SCALE)
+        ahead = first[0] + first[2] @ (self._one_step(first) * INPUT_SCALE)
         second = pmap.local(ahead)
+        plan = self._two_step(first, second, ahead, first[3], second[3])
+        centre = first[3]
+        for _ in range(self.refits):
+            u0, u1 = first[3] + plan[:3] * INPUT_SCALE, second[3] + plan[3:] * INPUT_SCALE
+            near0 = pmap.local(state, about=u0)
+            ahead = near0[0] + near0[2] @ (u0 - near0[3])
+            second = pmap.local(ahead)
+            near1 = pmap.local(ahead, about=u1)
+            plan = self._two_step(near0, near1, ahead, centre, second[3])
+        return centre + plan[:3] * INPUT_SCALE
+
+    def _two_step(self, first, second, ahead, centre0, centre1) -> np.ndarray:
+        """The two-step plan (units of :data:`INPUT_SCALE` from the trust centres
+        ``centre0`` and ``centre1``, rad, J, m) on the fits ``first`` at the state and
+        ``second`` at ``ahead`` (:meth:`PushMap.local`'s, each re-centred here)."""
+        weight = 1.0 / MISS_SCALE
+        f0 = first[0] + first[2] @ (centre0 - first[3])
+        f1 = second[0] + second[2] @ (centre1 - second[3])
         # x2 = f1 + A1 (x1 - ahead) + B1 v1 with x1 = f0 + B0 v0: in v = (v0, v1),
         b0 = first[2] * INPUT_SCALE
         b1 = second[2] * INPUT_SCALE
-        miss1 = (first[0] - self.target) * weight
-        miss2 = (second[0] + second[1] @ (first[0] - ahead) - self.target) * weight
+        miss1 = (f0 - self.target) * weight
+        miss2 = (f1 + second[1] @ (f0 - ahead) - self.target) * weight
         lhs = np.vstack([
             np.hstack([math.sqrt(NEXT_WEIGHT) * b0 * weight[:, None], np.zeros((3, 3))]),
             np.hstack([(second[1] @ b0) * weight[:, None], b1 * weight[:, None]]),
             math.sqrt(INPUT_COST) * np.eye(6),
         ])  # fmt: skip
         rhs = np.concatenate([-math.sqrt(NEXT_WEIGHT) * miss1, -miss2, np.zeros(6)])
-        bounds = [self._bounds(first[3]), self._bounds(second[3])]
+        bounds = [self._bounds(centre0), self._bounds(centre1)]
         low = np.concatenate([b[0] for b in bounds])
         high = np.concatenate([b[1] for b in bounds])
-        plan = lsq_linear(lhs, rhs, bounds=(low, high)).x
-        return first[3] + plan[:3] * INPUT_SCALE
+        return lsq_linear(lhs, rhs, bounds=(low, high)).x
 
     def _one_step(self, fit: tuple[np.ndarray, ...]) -> np.ndarray:
         """The one-step plan on the local ``fit`` (:meth:`PushMap.local`'s), in units of
