@@ -1,7 +1,7 @@
 """The walking biped's steady noise band and its recovery from torso pushes.
 
-1. The band: over ``--seeds`` unpushed flat walks of ``--max-time`` s, each VLO's
-   (y m, beta rad, speed m/s) against the mean of the
+1. The band: over ``--seeds`` unpushed flat walks (noise seeds ``--first-seed`` on) of
+   ``--max-time`` s, each VLO's (y m, beta rad, speed m/s) against the mean of the
    :data:`~leg_sim.commands.walk_summary.SETTLE_REFERENCE` VLOs before it (the reference
    a push's recovery is measured from), from the 8th VLO on: the largest deviation per
    component (what ``RECOVERY_BAND`` in ``leg_sim/biped_push.py`` holds,
@@ -59,10 +59,11 @@ def lqr_and_brake(ctl):
     return ctl
 
 
-def band(seeds: int, max_time: float, wrap) -> np.ndarray:
-    """The largest deviation (y, beta, speed) of a VLO from the mean of the ones before."""
+def band(seeds, max_time: float, wrap) -> np.ndarray:
+    """The largest deviation (y, beta, speed) of a VLO from the mean of the ones before,
+    over the walks of noise seeds ``seeds`` (an iterable of ints)."""
     worst = np.zeros(3)
-    for seed in range(seeds):
+    for seed in seeds:
         _, states = vlo_states(walk(None, seed=seed, max_time=max_time, wrap=wrap))
         for k in range(max(BAND_FROM, SETTLE_REFERENCE), len(states)):
             ref = states[k - SETTLE_REFERENCE : k].mean(axis=0)
@@ -103,6 +104,7 @@ def print_excursions(rows: list[np.ndarray], impulse: float) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--first-seed", type=int, default=0, help="the seeds: this one on")
     ap.add_argument("--max-time", type=float, default=30.0)
     ap.add_argument("--template", action="store_true", help="the template's deadbeat instead")
     ap.add_argument("--no-push-map", action="store_true", help="the LQR and brake alone")
@@ -112,14 +114,15 @@ def main(argv=None) -> int:
                     help="push times (ms) from the mid-stance VLO, each per seed")  # fmt: skip
     args = ap.parse_args(argv)
     wrap = template_only if args.template else lqr_and_brake if args.no_push_map else None
-    own = band(args.seeds, args.max_time, wrap)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    own = band(seeds, args.max_time, wrap)
     print("band (y m, beta rad, speed m/s):", np.array2string(own, precision=5))
     print("per seed: status, recovery_strides, the count against the band above")
-    mids = [mid_stance_time(wrap, seed) for seed in range(args.seeds)]
+    mids = [mid_stance_time(wrap, seed) for seed in seeds]
     for impulse in args.impulses:
         for shift in args.push_shifts:
             counts, rows = [], []
-            for seed, mid in enumerate(mids):
+            for seed, mid in zip(seeds, mids, strict=True):
                 push = TorsoPush(impulse, mid + 1e-3 * shift)
                 run = walk(None, seed=seed, max_time=push.time + 12.0, wrap=wrap, push=push)
                 mine = push_summary_of(vlo_states(run), push, band=own)["recovery_strides"]
