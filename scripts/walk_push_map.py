@@ -14,14 +14,18 @@ strides' mean input (the E_goal's on the next VLO's energy, 0.06 J/J about the m
 0.51 J/J at the planned input at the first planned VLO after 20 N s, the fit 0.24:
 ``scripts/walk_push_jacobian.py``), and the local fit about a planned input
 (:meth:`~controllers.walker.push_map.PushMap.local`'s ``about``) needs strides there,
-drawn independently of the state. Every stride from a VLO after the push's end to the
-next is kept; ``--draw-seed`` draws another realisation of the same rounds.
+drawn independently of the state; yet maps with such a round recovered worse (5 of 48
+pushes of 20 N s within 4 strides, :mod:`controllers.walker.push_map`; 0 of 30 with
+every round drawn so wide, with or without the refits), so there are none by default.
+The rounds probe the planner without its refits (``--refits``; with them the map did
+worse too). Every stride from a VLO after the push's end to the next is kept;
+``--draw-seed`` draws another realisation of the same rounds (the held-out walks stay).
 
 Identification quality: the next VLO of ``--held-out`` further pushed walks (noise seeds
 10-19, random inputs about the final planner) against the local map's prediction, for
 each candidate bandwidth (the map keeps the best), beside the linear return map's
 (:mod:`controllers.walker.stabiliser`, brake left out). The draws are seeded, so the same
-command writes the same file. Run ``python scripts/walk_push_map.py`` (about 15 minutes
+command writes the same file. Run ``python scripts/walk_push_map.py`` (5-15 minutes
 on two cores).
 """
 
