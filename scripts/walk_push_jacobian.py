@@ -50,7 +50,7 @@ def neighbourhood(pmap: PushMap, state: np.ndarray, planned: np.ndarray) -> np.n
     lie within TRUST / 2 of ``planned``, each input's weighted sd / TRUST (3), each
     input's R^2 on the state (3))."""
     x = (pmap.states - state) / STATE_SCALE
-    w = np.exp(-0.5 * np.sum(x**2, axis=1) / pmap.bandwidth**2)
+    w = pmap.state_weights(state)
     near = np.all(np.abs(pmap.inputs - planned) <= 0.5 * TRUST, axis=1)
     kish = w.sum() ** 2 / np.sum(w**2)
     wn = w * near

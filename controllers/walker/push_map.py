@@ -166,6 +166,12 @@ class PushMap:
                   (self.following - self.fixed_point) / STATE_SCALE)  # fmt: skip
         object.__setattr__(self, "_scaled", scaled)
 
+    def state_weights(self, state: np.ndarray) -> np.ndarray:
+        """The strides' kernel weights (n) at ``state`` (y m, beta rad, E J): their state's
+        distance from it in units of :data:`STATE_SCALE` over the ``bandwidth``."""
+        d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
+        return np.exp(-0.5 * np.sum((self._scaled[0] - d) ** 2, axis=1) / self.bandwidth**2)
+
     def local(self, state: np.ndarray, about: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """The map fitted at ``state`` (y m, beta rad, E J): (the next VLO's state at the
         strides' weighted mean input, the state Jacobian (3 x 3), the input Jacobian
@@ -174,7 +180,7 @@ class PushMap:
         too (:data:`INPUT_BANDWIDTH`): the fit then holds near those inputs."""
         x, u, nxt = self._scaled
         d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
-        w = np.exp(-0.5 * np.sum((x - d) ** 2, axis=1) / self.bandwidth**2)
+        w = self.state_weights(state)
         if about is not None:
             du = (self.inputs - np.asarray(about, float)) / (INPUT_BANDWIDTH * TRUST)
             w = w * np.exp(-0.5 * np.sum(du**2, axis=1))
