@@ -5,8 +5,8 @@ Blind, the controller plans every landing on flat ground; what lets it meet a ri
 cannot see is foot clearance, so a blind hop's default target apex is
 :data:`~leg_sim.commands.hop.BLIND_APEX` (1.2 m: the straight 1 m leg's foot is 20 cm above
 the take-off ground at the top of the flight). At the known-course default of 1.1 m it is
-10 cm, and the 10 cm rise then makes the leg fall at 1 and 2 m/s; the last test keeps
-that evidence for the blind default.
+10 cm, and the 10 cm rise then makes the leg fall at 1 m/s (seeds 0-5, every one; at
+2 m/s one of them); the last test keeps that evidence for the blind default.
 """
 
 import pytest
@@ -41,11 +41,12 @@ def test_an_unseen_single_step_is_crossed_blind(tmp_path, rise, speed):
         assert s["max_step_climbed"] >= rise - 1e-3
 
 
-@pytest.mark.parametrize("speed", [1.0, 2.0])
-def test_the_known_course_apex_does_not_clear_an_unseen_rise_blind(tmp_path, speed):
-    """Why the blind default apex is higher: at 1.1 m the unseen 10 cm rise at 1 and 2 m/s
-    ends in a fall within 3 m past the step (at 3 m/s the flights are long enough)."""
-    s = hop(_single_step(tmp_path, 0.1), speed=speed, apex=DEFAULT_APEX, blind=True,
+def test_the_known_course_apex_does_not_clear_an_unseen_rise_blind(tmp_path):
+    """Why the blind default apex is higher: at 1.1 m the unseen 10 cm rise at 1 m/s ends
+    in a fall within 3 m past the step (at 2 m/s it did for 5 of seeds 0-5 while the
+    filter's height drifted, 1 of 6 since: EstimatorTuning.discrete_plant; at 3 m/s the
+    flights are long enough)."""
+    s = hop(_single_step(tmp_path, 0.1), speed=1.0, apex=DEFAULT_APEX, blind=True,
             estimator=True, seed=0).summary  # fmt: skip
     assert s["status"] == "fell", s["message"]
     assert STEP_X < s["end_x"] < STEP_X + 3.0

@@ -43,16 +43,22 @@ def test_estimator_with_a_measured_map_stays_within_the_bounds():
     assert mx["vx"] < BOUND_V and mx["vz"] < BOUND_V, mx
 
 
-def test_filter_covariance_matches_its_errors_on_a_long_flat_run():
+def test_filter_covariance_matches_its_errors_on_a_long_blind_flat_run():
     """Second method: the filter's own sd against the rms of its measured error (after
-    the first quarter, once the bias estimate settled), each within a factor of 3."""
-    run = hop(Course([Flat(length=30.0)], name="flat"), seed=1, estimator=True,
+    the first quarter, once the bias estimate settled), each within a factor of 3.
+    Blind, so the height too is the filter's own dead reckoning from the first foothold
+    (with a map, the map's stated 1 mm sd bounds it, and the sim's map is exact); it
+    stays within 1.5 cm over the 30 m (the midpoint rule on the semi-implicit plant
+    drifted 4-5 cm: EstimatorTuning.discrete_plant)."""
+    run = hop(Course([Flat(length=30.0)], name="flat"), seed=1, estimator=True, blind=True,
               wrap=estimator_probe)  # fmt: skip
     probe = run.driver
+    assert run.summary["status"] == "completed"
     err, sd = np.array(probe.errors), np.array(probe.spreads)
     keep = np.arange(len(err)) >= len(err) // 4
     ratio = np.sqrt((err[keep] ** 2).mean(0)) / np.sqrt((sd[keep] ** 2).mean(0))
     assert np.all(ratio > 1 / 3) and np.all(ratio < 3), ratio
+    assert np.abs(err[:, 1]).max() < 0.015, np.abs(err[:, 1]).max()
 
 
 def test_controller_never_sees_a_true_body_state():
@@ -253,10 +259,10 @@ def test_the_compiled_filter_steps_are_the_filters_matrix_equations():
     a = rng.standard_normal((8, 8))
     cov0 = a @ a.T + 8 * np.eye(8)
     state0 = rng.standard_normal(8)
-    dt, ax, az, qa, qb = 0.005, 0.3, -9.5, 0.0025, 1e-10
+    dt, ax, az, qa, qb, step = 0.005, 0.3, -9.5, 0.0025, 1e-10, 0.0005
     state, cov = state0.copy(), cov0.copy()
-    kernels.predict(state, cov, dt, ax, az, qa, qb)
-    h = 0.5 * dt * dt
+    kernels.predict(state, cov, dt, ax, az, qa, qb, step)
+    h = 0.5 * dt * (dt + step)
     f = np.eye(8)
     g = np.zeros((8, 2))
     for i in (0, 1):
@@ -279,6 +285,29 @@ def test_the_compiled_filter_steps_are_the_filters_matrix_equations():
     i_kh = np.eye(8) - k @ hm
     np.testing.assert_allclose(state, state0 + k @ (y - hm @ state0), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(cov, i_kh @ cov0 @ i_kh.T + k @ r @ k.T, rtol=1e-9, atol=1e-12)
+
+
+def test_the_prediction_integrates_as_the_simulated_plant_does():
+    """A ballistic flight stepped by semi-implicit Euler (MuJoCo's: each step's position
+    advances with the step's end velocity) at 0.5 ms, read by the filter every 10 steps
+    through the period-mean specific force (the IMU's): the prediction at the plant's
+    step follows the plant's positions to round-off; the midpoint rule (step 0, a
+    continuous plant) falls behind by g step / 2 per second of flight."""
+    from controllers.hopper import estimator_kernels as kernels
+
+    h, k, g = 0.0005, 10, 9.81
+    dt = h * k
+    for step, want_drift in ((h, 0.0), (0.0, 0.5 * g * h)):
+        z, vz = 1.0, 1.5
+        state, cov = np.array([0.0, z, 0.0, vz, 0, 0, 0, 0], dtype=float), np.eye(8)
+        for _ in range(120):  # 0.6 s of flight
+            for _ in range(k):
+                vz -= g * h
+                z += vz * h
+            kernels.predict(state, cov, dt, 0.0, -g, 0.0, 0.0, step)
+            assert abs(state[3] - vz) < 1e-12  # the velocity is exact either way
+        drift = (state[1] - z) / 0.6  # the position's error per second (m/s)
+        assert abs(drift - want_drift) < 1e-9, (step, drift)
 
 
 def test_the_compiled_stance_measurement_is_the_encoders_kinematics_and_measures_update():
@@ -345,13 +374,14 @@ def test_the_fused_filter_step_is_predict_then_the_stance_measurement_bit_for_bi
         stance = bool(k % 2)
         want_s, want_c, want_y = state0.copy(), cov0.copy(), np.zeros(4)
         if dt > 0.0:
-            kernels.predict(want_s, want_c, dt, ax, az, 0.0025, 1e-8 * dt)
+            kernels.predict(want_s, want_c, dt, ax, az, 0.0025, 1e-8 * dt, 5e-4)
         if stance:
             kernels.stance_measure(want_s, want_c, q, dq, lengths, psi0, want_y, rm)
         got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
         kernels.filter_step(
-            got_s, got_c, dt, ax, az, 0.0025, 1e-8 * dt, stance, q, dq, lengths, psi0, got_y, rm
-        )
+            got_s, got_c, dt, ax, az, 0.0025, 1e-8 * dt, 5e-4, stance, q, dq, lengths, psi0,
+            got_y, rm,
+        )  # fmt: skip
         assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
         assert got_y.tobytes() == want_y.tobytes()
 
@@ -383,7 +413,7 @@ def test_the_imu_kernels_are_the_filter_steps_of_the_readings_python_arithmetic(
     rng = np.random.default_rng(6)
     lengths = np.array([0.5, 0.52, 0.03])
     rm = np.diag([2.25e-6, 2.25e-6, 4e-4, 4e-4])
-    g, qb_rate = 9.81, 1e-8
+    g, qb_rate, step = 9.81, 1e-8, 5e-4
     for k in range(24):
         a = rng.standard_normal((8, 8))
         cov0, state0 = a @ a.T + 8 * np.eye(8), rng.standard_normal(8)
@@ -394,18 +424,18 @@ def test_the_imu_kernels_are_the_filter_steps_of_the_readings_python_arithmetic(
         psi0 = float(rng.standard_normal())
         want_s, want_c = state0.copy(), cov0.copy()
         if dt > 0.0:
-            kernels.predict(want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt)
+            kernels.predict(want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt, step)
         for f in (kernels.imu_predict, kernels.imu_predict.py_func):
             got_s, got_c = state0.copy(), cov0.copy()
-            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate)
+            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate, step)
             assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
         want_s, want_c, want_y = state0.copy(), cov0.copy(), np.zeros(4)
         kernels.filter_step(
-            want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt, True, q, dq, lengths, psi0,
-            want_y, rm,
+            want_s, want_c, dt, ax, az - g, 0.0025, qb_rate * dt, step, True, q, dq, lengths,
+            psi0, want_y, rm,
         )  # fmt: skip
         for f in (kernels.imu_step, kernels.imu_step.py_func):
             got_s, got_c, got_y = state0.copy(), cov0.copy(), np.zeros(4)
-            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate, q, dq, lengths, psi0, got_y, rm)
+            f(got_s, got_c, dt, accel, g, 0.0025, qb_rate, step, q, dq, lengths, psi0, got_y, rm)
             assert got_s.tobytes() == want_s.tobytes() and got_c.tobytes() == want_c.tobytes()
             assert got_y.tobytes() == want_y.tobytes()

@@ -57,7 +57,12 @@ class EstimatorTuning:
     ADIS16448); ``q_bias`` (m/s^2/sqrt(s)): its random walk; ``map_sd`` (m): sd of the
     map's ground height under a foothold (its survey error and the contact's sinking);
     ``gate``: a map height more than this many
-    sd from the foot's predicted height is not used (the foot is on another tread).
+    sd from the foot's predicted height is not used (the foot is on another tread);
+    ``discrete_plant``: the prediction integrates as the simulated plant does, MuJoCo's
+    semi-implicit Euler at the model's timestep (each step's position advances with the
+    step's end velocity; :func:`~controllers.hopper.estimator_kernels.predict`), False
+    for a continuous plant (hardware). The midpoint rule on the simulator runs
+    ``a timestep / 2`` per second off its positions: 2.5 mm/s in flight at 0.5 ms.
     """
 
     q_flight: float = 0.05
@@ -73,6 +78,7 @@ class EstimatorTuning:
     q_bias: float = 1e-4
     map_sd: float = 0.001
     gate: float = 4.0
+    discrete_plant: bool = True
 
 
 class HipEstimator:
@@ -94,6 +100,7 @@ class HipEstimator:
         self.r_meas = np.diag([tn.sd_pos**2] * 2 + [tn.sd_vel**2] * 2)
         self._qa = (tn.q_flight * tn.q_flight, tn.q_stance * tn.q_stance)  # by stance
         self._qb = tn.q_bias**2  # the bias random walk's variance per second
+        self._step = float(leg.timestep) if tn.discrete_plant else 0.0  # the plant's (s)
         #: What the compiled stance measurement needs (m): upper, lower length, foot radius.
         self._lengths = np.array([leg.upper_length, leg.lower_length, leg.foot_radius], dtype=float)
         self._y = np.zeros(4)  # the stance measurement, refilled in place
@@ -154,7 +161,7 @@ class HipEstimator:
         elif stance:
             if not f < tn.touch_off:  # (a NaN force stays in stance)
                 kernels.imu_step(
-                    self.state, self.cov, dt, o.accel, self.g, qa, self._qb,
+                    self.state, self.cov, dt, o.accel, self.g, qa, self._qb, self._step,
                     o.joint_pos, o.joint_vel, self._lengths, self._psi0, self._y, self.r_meas,
                 )  # fmt: skip
                 return
@@ -162,14 +169,14 @@ class HipEstimator:
             self.stance = False
         elif t - touch >= tn.settle:  # pinned: the prediction, the foot joining the state,
             self.stance = True  # its measurement
-            kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb)
+            kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb, self._step)
             self._touchdown(o)
             self._measure(o)
             return
         elif f < tn.touch_on:
             self._touch_time = None  # a brush, not a stance
         # flight: the prediction alone (fewer arguments to pass)
-        kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb)
+        kernels.imu_predict(self.state, self.cov, dt, o.accel, self.g, qa, self._qb, self._step)
 
     def _touchdown(self, o) -> None:
         """Pin the foot centre: it joins the state as the hip's position plus f(q), as

@@ -27,13 +27,17 @@ from numba import njit
 
 
 @njit(cache=True)
-def predict(state, cov, dt, ax, az, qa, qb):  # pragma: no cover - compiled
+def predict(state, cov, dt, ax, az, qa, qb, step):  # pragma: no cover - compiled
     """Advance ``state`` and ``cov`` by ``dt`` (s) with the world-frame specific force
     minus gravity ``(ax, az)`` (m/s^2; the bias estimate is removed here): the hip
     accelerates at ``a - b``, the bias and foot are constant; ``qa`` (m^2/s^4) is the
     acceleration noise variance, ``qb`` the bias random walk's variance over ``dt``.
-    ``cov <- F cov F^T + Q`` with ``F = I + dt (p <- v) - dt^2/2 (p <- b) - dt (v <- b)``."""
-    h = 0.5 * dt * dt
+    ``step`` (s) is the plant's integrator step: a semi-implicit Euler plant advances
+    each step's position with the step's end velocity, so over ``dt`` at a constant
+    acceleration ``a`` its position gains ``a dt (dt + step) / 2``, not ``a dt^2 / 2``
+    (0: a continuous plant). ``h = dt (dt + step) / 2`` below.
+    ``cov <- F cov F^T + Q`` with ``F = I + dt (p <- v) - h (p <- b) - dt (v <- b)``."""
+    h = 0.5 * dt * (dt + step)
     a0 = ax - state[4]
     a1 = az - state[5]
     state[0] += state[2] * dt + a0 * h
@@ -205,32 +209,32 @@ def stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, r):  # pr
 
 @njit(cache=True)
 def filter_step(
-    state, cov, dt, ax, az, qa, qb, stance, joint_pos, joint_vel, lengths, psi0, y, r
+    state, cov, dt, ax, az, qa, qb, step, stance, joint_pos, joint_vel, lengths, psi0, y, r
 ):  # pragma: no cover - compiled
     """One control call of the filter in one compiled call: :func:`predict` when ``dt`` >
     0, then :func:`stance_measure` when ``stance`` (the arguments are theirs)."""
     if dt > 0.0:
-        predict(state, cov, dt, ax, az, qa, qb)
+        predict(state, cov, dt, ax, az, qa, qb, step)
     if stance:
         stance_measure(state, cov, joint_pos, joint_vel, lengths, psi0, y, r)
 
 
 @njit(cache=True)
-def imu_predict(state, cov, dt, accel, g, qa, qb_rate):  # pragma: no cover - compiled
+def imu_predict(state, cov, dt, accel, g, qa, qb_rate, step):  # pragma: no cover - compiled
     """:func:`predict` when ``dt`` > 0 (s) from the IMU's reading ``accel`` (x, z specific
     force, m/s^2), gravity ``g`` (m/s^2) taken from its z and the bias random walk's
-    variance ``qb_rate`` (per s) over ``dt``."""
+    variance ``qb_rate`` (per s) over ``dt``; ``step``: the plant's integrator step (s)."""
     if dt > 0.0:
-        predict(state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt)
+        predict(state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt, step)
 
 
 @njit(cache=True)
 def imu_step(
-    state, cov, dt, accel, g, qa, qb_rate, joint_pos, joint_vel, lengths, psi0, y, r
+    state, cov, dt, accel, g, qa, qb_rate, step, joint_pos, joint_vel, lengths, psi0, y, r
 ):  # pragma: no cover - compiled
     """A stance call's :func:`filter_step` from the IMU's reading (:func:`imu_predict`'s
     arguments), the stance measurement's after them."""
     filter_step(
-        state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt, True,
+        state, cov, dt, accel[0], accel[1] - g, qa, qb_rate * dt, step, True,
         joint_pos, joint_vel, lengths, psi0, y, r,
     )  # fmt: skip

@@ -40,7 +40,8 @@ DEFAULT_APEX = 1.1
 #: Target apex height (m) when blind. Unable to see a rise, the leg's only defence is foot
 #: clearance: the straight 1 m leg's foot is apex - 1 m above the take-off ground at the
 #: top of the flight, so 1.2 m clears an unseen 10 cm rise with 10 cm to spare. At 1.1 m an
-#: unseen 10 cm rise stops the leg at 1 and 2 m/s (tests/test_blind_steps.py).
+#: unseen 10 cm rise stops the leg at 1 m/s (every one of seeds 0-5; at 2 m/s one of them;
+#: tests/test_blind_steps.py).
 BLIND_APEX = 1.2
 
 
