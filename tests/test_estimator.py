@@ -202,6 +202,32 @@ def test_human_stairs_with_a_surveyed_map_keep_the_piston_off_the_top_nosing():
     assert run.summary["status"] == "completed", run.summary["message"]
 
 
+def test_the_lookahead_takes_a_thrust_limited_climb_onto_the_top_landing_over_a_stall(
+    monkeypatch,
+):
+    """Human stairs, estimator, 5 mm map error, seed 7: at the apex over the second-top
+    nosing (x = 4.67 m) the best foothold's next apex lies at the top nosing, from where
+    the climb onto the top landing needs more than the thrust's comfortable share; the
+    lookahead read that as a dead end, took a foothold that stalls (next apex 0.14 m/s),
+    and two hops later the shank met the top nosing. Re-chosen with the hop after planned
+    as plan() would plan it (all the thrust has), it takes the climb and completes."""
+    from controllers.stairs.stairs_search import StairsSearch
+
+    second_pass = []
+    lookahead = StairsSearch._lookahead
+
+    def spy(self, x, scored, context, thrust_all):
+        out = lookahead(self, x, scored, context, thrust_all)
+        if thrust_all:
+            second_pass.append(x)
+        return out
+
+    monkeypatch.setattr(StairsSearch, "_lookahead", spy)
+    run = hop("stairs_human", seed=7, estimator=True, map_error=0.005)
+    assert run.summary["status"] == "completed", run.summary["message"]
+    assert any(4.6 < x < 4.7 for x in second_pass), second_pass
+
+
 @pytest.mark.parametrize("flag, value", [("--map-error", "-0.01"), ("--map-error", "0.2")])
 def test_cli_rejects_a_bad_map_error(capsys, flag, value):
     from leg_sim.cli import main

@@ -49,6 +49,10 @@ MAX_RISE_PER_HOP = 0.2
 #: at the planned compression) a stairs plan may use; the rest is margin for the
 #: model's error and the compression's.
 ENERGY_SHARE = 0.9
+#: The share a stairs plan uses when no foothold is within ENERGY_SHARE (all the thrust
+#: has, and the model's margin): the plan's first fallback, and the two-hop lookahead's
+#: for the hop after (a climb that needs it is no dead end).
+THRUST_ALL_SHARE = 1.1
 #: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
 #: every foothold found does, the planner falls back to a foothold behind the hip.
 STALL_SPEED = 0.1

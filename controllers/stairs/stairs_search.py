@@ -30,6 +30,7 @@ from controllers.stairs.params import (
     STAIR_APEX_UP,
     STAIR_REACH,
     STALL_SPEED,
+    THRUST_ALL_SHARE,
 )
 from leg_sim.templates.slip import (
     R_APEX_HEIGHT,
@@ -204,7 +205,7 @@ class StairsSearch:
         n = LOOKAHEAD_CANDIDATES
         scored = self.candidates(x, y, v, base, True, context, bound=[math.inf], keep=n)
         if not len(scored):  # nothing within the thrust's comfortable range: use all it has
-            scored = self.candidates(x, y, v, base, True, context, energy_share=1.1)
+            scored = self.candidates(x, y, v, base, True, context, energy_share=THRUST_ALL_SHARE)
         if not len(scored):  # a safe foothold still beats a fall: the apex will fall short
             scored = self.candidates(x, y, v, base, True, context, energy_share=math.inf)
         if not len(scored):
@@ -229,29 +230,49 @@ class StairsSearch:
     def _two_hop_pick(self, x: float, scored: np.ndarray, context) -> int:
         """Row of ``scored`` with the least two-hop cost: this hop's score plus the best
         score of the hop after it (from the predicted next apex), so the strides line up
-        with the treads a hop ahead."""
+        with the treads a hop ahead. The hops after are planned within the thrust's
+        comfortable share; when the pick so found leads to a stall or to no hop at all,
+        the choice is made again with each hop after planned as :meth:`plan` would plan
+        it there: with all the thrust has where nothing is within the share (a climb onto
+        a landing that needs it is no dead end)."""
+        pick, stalls = self._lookahead(x, scored, context, thrust_all=False)
+        if stalls:
+            pick, _ = self._lookahead(x, scored, context, thrust_all=True)
+        return pick
+
+    def _lookahead(self, x: float, scored: np.ndarray, context, thrust_all: bool):
+        """(row of the least two-hop cost, whether its hop after stalls or is missing):
+        :meth:`_two_hop_pick`'s search, the hops after within ENERGY_SHARE, or with
+        ``thrust_all`` within THRUST_ALL_SHARE where nothing is within ENERGY_SHARE."""
         fit_h, fit_v = context
         scores = scored[:, ss.SCORE].tolist()
         order = sorted(range(len(scores)), key=scores.__getitem__)  # stable, as list.sort
-        pick, best = order[0], math.inf
+        pick, best, pick_speed = order[0], math.inf, 0.0
+        r = ss.RESULT
         for i in order[:LOOKAHEAD_CANDIDATES]:
             if scores[i] >= best:  # scores are >= 0: no later (worse) candidate can win
                 break
             row = scored[i].tolist()  # one list per row: numpy scalars cost more
-            r = ss.RESULT
             # Only next hops that could make this total the best matter (a margin over
             # round-off keeps every one that could).
             room = best - scores[i]
-            nxt = self.candidates(
+            nxt_apex = (
                 x + row[r + R_NEXT_APEX_X],
                 row[r + R_APEX_HEIGHT] + fit_h,
                 max(0.0, row[r + R_SPEED] + fit_v),
                 row[ss.LEVEL],
-                False,
-                context,
-                bound=[room * (1.0 + 1e-12) + 1e-12],
             )
-            total = scores[i] + min(nxt[:, ss.SCORE].tolist(), default=math.inf)
+            bound = room * (1.0 + 1e-12) + 1e-12
+            nxt = self.candidates(*nxt_apex, False, context, bound=[bound])
+            if thrust_all and not len(nxt) and not len(self.candidates(*nxt_apex, False, context)):
+                nxt = self.candidates(
+                    *nxt_apex, False, context, energy_share=THRUST_ALL_SHARE, bound=[bound]
+                )
+            if not len(nxt):
+                continue
+            nxt_scores = nxt[:, ss.SCORE].tolist()
+            j = min(range(len(nxt_scores)), key=nxt_scores.__getitem__)
+            total = scores[i] + nxt_scores[j]
             if total < best:
-                pick, best = i, total
-        return pick
+                pick, best, pick_speed = i, total, float(nxt[j, r + R_SPEED])
+        return pick, best == math.inf or pick_speed + fit_v < STALL_SPEED
