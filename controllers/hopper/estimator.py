@@ -7,8 +7,9 @@ the world's), the joint encoders and rates, the foot's touch force, the time.
 
 * Prediction (always): the hip accelerates at ``a = accel - g - b``, where ``accel`` is
   the IMU's mean specific force over the period ``dt`` since the last call and ``b``
-  the bias estimate: ``v += a dt``, ``p += v dt + a dt^2 / 2``, ``b`` and ``fx``
-  constant. Process noise: ``q^2 G G^T`` with ``G = [dt^2/2 I; dt I; 0]`` and ``q``
+  the bias estimate: ``v += a dt``, ``p += v dt + a dt (dt + h) / 2`` (``h`` the
+  plant's integrator step, ``EstimatorTuning.discrete_plant``), ``b`` and ``fx``
+  constant. Process noise: ``q^2 G G^T`` with ``G = [dt (dt + h)/2 I; dt I; 0]`` and ``q``
   about the accelerometer's per-sample sd (``q_flight``, ``q_stance``), plus
   ``q_bias^2 dt`` on the bias (a slow random walk).
 * Measurement (stance: the touch force has stayed above ``touch_on`` for ``settle``,

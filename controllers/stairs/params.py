@@ -50,8 +50,8 @@ MAX_RISE_PER_HOP = 0.2
 #: model's error and the compression's.
 ENERGY_SHARE = 0.9
 #: The share a stairs plan uses when no foothold is within ENERGY_SHARE (all the thrust
-#: has, and the model's margin): the plan's first fallback, and the two-hop lookahead's
-#: for the hop after (a climb that needs it is no dead end).
+#: has, into the model's margin): the plan's first fallback, and the two-hop lookahead's
+#: for the hop after when its pick would stall (a climb that needs it is no dead end).
 THRUST_ALL_SHARE = 1.1
 #: Next apex speed (m/s) below which a stairs foothold counts as stopping the leg: when
 #: every foothold found does, the planner falls back to a foothold behind the hip.
