@@ -145,3 +145,23 @@ def test_the_apex_state_is_the_flights_fit_not_one_noisy_sample():
     o = types.SimpleNamespace(time=t_ap, body_pos=np.array([rec.apex_x, zc + 0.03]))
     c._on_apex(o, (rec.apex_x, zc + 0.03, rec.speed + 0.1, 0.0))
     assert len(c.hops) == n and c.hops[-1] is rec and not rec.replanned
+
+
+def test_a_brush_on_a_nosing_is_not_a_stance():
+    """Default stairs through the estimator, seed 5: 50 ms before its landing at the
+    stairs' top the falling foot clips a nosing (one control call over 3 kN, 20 ms of
+    contact). Taken as a stance and a liftoff, that planned the landing again 20 ms
+    before it, too late for the swing (landed 2.73 deg off). As a brush, shorter than
+    any stance (0.19 s or more), the landing keeps its plan: every touchdown within
+    1 deg, and the brush is on record."""
+    run = hop("default", seed=5, estimator=True)
+    s = run.summary
+    assert s["status"] == "completed", s["message"]
+    assert s["touchdown_angle_error_max_deg"] < 1.0
+    assert any(15.3 < t < 15.34 for t in run.controller.brushes), run.controller.brushes
+    # Every recorded touchdown is a stance's: none is shorter than the brush time.
+    log = run.controller.phase_log
+    stances = [t1 - t0 for (t0, p0), (t1, _) in zip(log[:-1], log[1:], strict=True) if p0 == "I"]
+    brushes = [d for d in stances if d < run.controller.gains.brush_time]
+    assert len(brushes) == len(run.controller.brushes)
+    assert min(d for d in stances if d >= run.controller.gains.brush_time) > 0.15

@@ -26,7 +26,10 @@ class PhaseGains:
     ``leg_clearance`` (m) the straight leg must keep above a nosing it passes over at
     touchdown; ``fit_gain`` weight of each hop in the residual fit (0 disables it);
     ``refractory`` (s) after liftoff during which foot contact (the foot bouncing off
-    the ground) is not a touchdown.
+    the ground) is not a touchdown; ``brush_time`` (s): a contact that ends sooner after
+    its touchdown is a brush (the foot clipping a nosing on its way down), not a stance:
+    the landing's plan stands and the leg waits for its touchdown (stances last 0.19 s
+    or more on the built-in courses, brushes 20-25 ms).
     """
 
     target_apex: float = 1.1
@@ -47,6 +50,7 @@ class PhaseGains:
     leg_clearance: float = 0.08
     fit_gain: float = 0.5
     refractory: float = 0.03
+    brush_time: float = 0.05
 
     def __post_init__(self):
         check_real("target_apex", self.target_apex, lo=0.3, hi=3.0)
@@ -62,3 +66,4 @@ class PhaseGains:
         check_real("nosing_margin", self.nosing_margin, lo=0.0, hi=1.0)
         check_real("leg_clearance", self.leg_clearance, lo=0.0, hi=1.0)
         check_real("fit_gain", self.fit_gain, lo=0.0, hi=1.0)
+        check_real("brush_time", self.brush_time, lo=0.0, hi=1.0)

@@ -157,6 +157,10 @@ class PhaseController(StanceThrust):
         self._thrust_full = 0.0
         self._fold = self.gains.fold_angle_level
         self.touchdown_errors: list[float] = []
+        #: the last touchdown's time (s) and what a brush gives back (:meth:`_on_brush`);
+        #: a start in stance is no brush
+        self._touchdown = (-math.inf, None, self._ground, None)
+        self.brushes: list[float] = []  #: touchdown times (s) of the contacts that were brushes
         self.cmd = JointCommand()
         self._cmd_key = None
         com = self.kinematics.com(o)
@@ -235,12 +239,15 @@ class PhaseController(StanceThrust):
         if self.phase != "I" and touching and o.time - self._liftoff_time > g.refractory:
             self._on_touchdown(o)
         elif self.phase == "I" and not touching and self._bottom:
-            self._enter("IIa", o.time)
-            self._released = False
-            self.screw.move_to(float(o.time), 0.0, end=float(o.time) + RETURN_TIME)
-            self._liftoff_time = float(o.time)
-            self._planned = False
-            self._fold = fold_for(self.planner.terrain_map, self.gains, float(o.body_pos[0]))
+            if o.time - self._touchdown[0] < g.brush_time:
+                self._on_brush(o)
+            else:
+                self._enter("IIa", o.time)
+                self._released = False
+                self.screw.move_to(float(o.time), 0.0, end=float(o.time) + RETURN_TIME)
+                self._liftoff_time = float(o.time)
+                self._planned = False
+                self._fold = fold_for(self.planner.terrain_map, self.gains, float(o.body_pos[0]))
         if not self._planned and self.phase == "IIa" and o.foot_force <= 0.5 * g.touch_force:
             self._on_liftoff(o)  # ballistic from here: plan the next landing now
         elif self._sampling:
@@ -264,32 +271,6 @@ class PhaseController(StanceThrust):
         self.phase_log.append((float(t), phase))
         if self._current is not None:
             self._current.phases.append(phase)
-
-    def _on_touchdown(self, o) -> None:
-        self._enter("I", o.time)
-        length, alpha_meas = self.kinematics.geometry(o)
-        fx, fz = self.kinematics.foot_xz(o)
-        ground = float(o.terrain(fx)) if o.terrain is not None else fz
-        v = math.hypot(o.body_vel[0], o.body_vel[1])
-        self._sampling = False
-        self._released = True
-        self._bottom = False
-        self._tick[sk.RATE_PREV] = 0.0
-        self._work = 0.0
-        self._bottom_compression = math.nan
-        # The stance energy the template asked for and the loss estimates the calibrated
-        # stance model reads (at the sensed touchdown speed and angle).
-        self._energy = self._current.energy_input if self._current is not None else 0.0
-        self._impact, self._damping = self.losses.losses(v, alpha_meas)
-        rec = self._current
-        self._plan_screw(o, rec, alpha_meas)
-        if rec is not None:
-            rec.touchdown_angle = alpha_meas
-            rec.foothold_x = fx
-            rec.foothold_ground = ground
-            self.touchdown_errors.append(alpha_meas - rec.alpha)
-        self._ground = ground
-        self._pending = rec
 
     def _sample_flight(self, o, com) -> None:
         """Add this call's CoM (``com``, or computed when its turn comes) to the flight's

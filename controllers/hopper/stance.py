@@ -1,16 +1,18 @@
-"""The stance's thrust decisions of the jointed leg's phase controller
-(:class:`controllers.hopper.phases.PhaseController` inherits them): the thrust decided at
-touchdown for the template's predicted bottom, decided again at the bottom of stance,
-and the state of the compiled stance tick (:mod:`controllers.hopper.stance_kernel`).
-Units: N, m, m/s, s, J.
+"""The stance's events and thrust decisions of the jointed leg's phase controller
+(:class:`controllers.hopper.phases.PhaseController` inherits them): the touchdown, a
+brush on a nosing that is no stance, the thrust decided at touchdown for the template's
+predicted bottom, decided again at the bottom of stance, and the state of the compiled
+stance tick (:mod:`controllers.hopper.stance_kernel`). Units: N, m, m/s, s, J.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from controllers.hopper import stance_kernel as sk
-from controllers.hopper.screw import touchdown_thrust
+from controllers.hopper.screw import RETURN_TIME, touchdown_thrust
 
 
 def stance_tick_state(leg, gains) -> np.ndarray:
@@ -23,8 +25,55 @@ def stance_tick_state(leg, gains) -> np.ndarray:
 
 
 class StanceThrust:
-    """The stance's thrust methods of :class:`~controllers.hopper.phases.PhaseController`
-    (a mixin: they read and set the controller's stance state)."""
+    """The stance's event and thrust methods of
+    :class:`~controllers.hopper.phases.PhaseController` (a mixin: they read and set the
+    controller's stance state)."""
+
+    def _on_touchdown(self, o) -> None:
+        rec = self._current
+        # What a brush (:meth:`_on_brush`) gives back: the time, and the state before.
+        before = None if rec is None else (rec.touchdown_angle, rec.foothold_x, rec.foothold_ground)
+        self._touchdown = (float(o.time), before, self._ground, self._pending)
+        self._enter("I", o.time)
+        length, alpha_meas = self.kinematics.geometry(o)
+        fx, fz = self.kinematics.foot_xz(o)
+        ground = float(o.terrain(fx)) if o.terrain is not None else fz
+        v = math.hypot(o.body_vel[0], o.body_vel[1])
+        self._sampling = False
+        self._released = True
+        self._bottom = False
+        self._tick[sk.RATE_PREV] = 0.0
+        self._work = 0.0
+        self._bottom_compression = math.nan
+        # The stance energy the template asked for and the loss estimates the calibrated
+        # stance model reads (at the sensed touchdown speed and angle).
+        self._energy = self._current.energy_input if self._current is not None else 0.0
+        self._impact, self._damping = self.losses.losses(v, alpha_meas)
+        rec = self._current
+        self._plan_screw(o, rec, alpha_meas)
+        if rec is not None:
+            rec.touchdown_angle = alpha_meas
+            rec.foothold_x = fx
+            rec.foothold_ground = ground
+            self.touchdown_errors.append(alpha_meas - rec.alpha)
+        self._ground = ground
+        self._pending = rec
+
+    def _on_brush(self, o) -> None:
+        """The contact since the last touchdown was a brush (shorter than
+        ``gains.brush_time``): back to phase III with the landing's plan, the record and
+        the touchdown error as before it, the nut returning; the touchdown comes next."""
+        t0, before, ground, pending = self._touchdown
+        self._enter("III", o.time)
+        rec = self._current
+        if rec is not None and before is not None:
+            rec.touchdown_angle, rec.foothold_x, rec.foothold_ground = before
+            self.touchdown_errors.pop()
+        self._ground, self._pending = ground, pending
+        self._bottom = False
+        self.screw.move_to(float(o.time), 0.0, end=float(o.time) + RETURN_TIME)
+        self._released = False
+        self.brushes.append(t0)
 
     def _set_tick_gains(self) -> None:
         """The tick's screw gains from the controller's (new) gains."""
