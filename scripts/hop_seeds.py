@@ -19,6 +19,7 @@ from pathlib import Path
 def main(argv=None) -> dict:
     from leg_sim.commands.common import to_jsonable
     from leg_sim.commands.hop import hop
+    from leg_sim.commands.hop_summary import on_target
     from leg_sim.fileio import write_json
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -43,7 +44,7 @@ def main(argv=None) -> dict:
             map_error=args.map_error,
         ).summary
         td = s["touchdown_angle_error_max_deg"]
-        ok = s["status"] == "completed" and td is not None and td < 1.0
+        ok = on_target(s)
         rows.append(dict(s, seed=seed, ok=ok))
         ta = s["template_anchor"]["fitted_height"]
         print(

@@ -50,13 +50,12 @@ def run_one(job: tuple) -> dict:
     """One seed's summary (status, message, ``ok``) of ``job`` = (course, speed, seed, x
     offset m, z offset m)."""
     from leg_sim.commands.hop import hop
+    from leg_sim.commands.hop_summary import on_target
 
     course, speed, seed, dx, dz = job
     s = hop(course, speed=speed, seed=seed, wrap=lambda d, _p: OffsetSensing(d, (dx, dz))).summary
-    td = s["touchdown_angle_error_max_deg"]
-    ok = s["status"] == "completed" and td is not None and td < 1.0
     return {"seed": seed, "x_offset": dx, "z_offset": dz, "status": s["status"],
-            "message": s["message"], "ok": ok}  # fmt: skip
+            "message": s["message"], "ok": on_target(s)}  # fmt: skip
 
 
 def main(argv=None) -> dict:

@@ -166,6 +166,7 @@ class BipedEstimator:
         az = -s * bx + c * bz - self.g - (lever[1] - self._lever[1]) / dt
         self._lever = lever
         q = tn.q_stance if any(self.pinned) else tn.q_flight
+        # Step 0, the midpoint rule: the plant's step measured worse here (docs/sensing.md).
         kernels.predict(self.state, self.cov, dt, ax, az, q * q, tn.q_bias**2 * dt, 0.0)
 
     def _foot_pinned(self, side: int, force: float, t: float) -> bool:

@@ -35,6 +35,18 @@ def error_stats(err) -> dict:
     }
 
 
+#: The touchdown-angle target (deg): a run counts as a success when it completes with
+#: every touchdown within it (:func:`on_target`).
+TOUCHDOWN_TARGET_DEG = 1.0
+
+
+def on_target(summary: dict) -> bool:
+    """Did the run of ``summary`` (:func:`summarize`'s) complete with every touchdown
+    within :data:`TOUCHDOWN_TARGET_DEG`? What the seed studies count."""
+    td = summary["touchdown_angle_error_max_deg"]
+    return summary["status"] == "completed" and td is not None and td < TOUCHDOWN_TARGET_DEG
+
+
 #: Hops excluded from the steady-state apex statistics (the start is a transient).
 SETTLE_HOPS = 2
 
