@@ -80,3 +80,17 @@ PREFERRED_WEIGHT = 40.0
 #: A hard margin of SWEEP_SDS sd instead left climbs too few footholds (on the noise
 #: row's first 91 trials it fixed 1 and broke 3 trials that completed without it).
 SWEEP_SDS = 3.0
+#: A flight drifting backwards faster than this (m/s) is braked by the mirrored template
+#: (:mod:`controllers.stairs.brake`); slower, the forward plan's clipped speed (0) is
+#: near enough. Twice the 2 cm / 0.1 m/s noise row's speed sd: a leg at rest seldom
+#: reads as a drift, and the drifts that grew on human stairs had reached 0.23-0.9 m/s.
+#: Where no brake is safe, a hop in place from such a drift aims at rest.
+BRAKE_MIN_SPEED = 0.2
+#: Drifting back faster than this (m/s), a foothold moved off a stair edge stays behind
+#: the hip (ahead, it speeds the drift up).
+BEHIND_MIN_SPEED = 0.05
+#: Next apex speeds (m/s, still backwards, in the mirrored frame) a brake aims for in
+#: turn, from 0 up in steps of BRAKE_SPEED_STEP to BRAKE_KEEP of the drift, until its
+#: foothold is safe: stopped, or slowed (the next brake goes on).
+BRAKE_SPEED_STEP = 0.05
+BRAKE_KEEP = 0.75

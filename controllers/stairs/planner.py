@@ -6,7 +6,10 @@ search (:class:`controllers.stairs.stairs_search.StairsSearch`), elsewhere (or w
 finds nothing) the running deadbeat of the fitted SLIP template (the landing height at
 the predicted foothold found by a fixed point, targets moved when the foothold is
 unsafe, the touchdown angle itself moved as a last resort, hopping in place when no
-angle gives a step). A plan asking the thrust for more than it has gets the most it has.
+angle gives a step). A flight drifting backwards is braked by the template run in the
+mirrored frame (:mod:`controllers.stairs.brake`); where no brake is safe, a moved foot
+stays behind the hip and a hop in place aims at rest. A plan asking the thrust for more
+than it has gets the most it has.
 The planner owns its terrain map (:class:`controllers.stairs.terrain_map.TerrainMap`,
 known courses only) and its stance energy model
 (:class:`controllers.stairs.energy.StanceEnergy`); the constants are
@@ -19,9 +22,12 @@ import math
 
 from controllers.deadbeat.running import RunningDeadbeat
 from controllers.hopper.template_fit import template_step
+from controllers.stairs.brake import brake_record
 from controllers.stairs.energy import StanceEnergy
 from controllers.stairs.params import (
     BACKWARD_BRAKE_REACH,
+    BEHIND_MIN_SPEED,
+    BRAKE_MIN_SPEED,
     HOP_IN_PLACE_ALPHA,
     MARGIN_SDS,
     MARGIN_SLACK,
@@ -147,6 +153,12 @@ class FootholdPlanner:
         self._liftoff_vx = liftoff_vx
         rec = None
         tm = self.terrain_map
+        if liftoff_vx < -BRAKE_MIN_SPEED:
+            rec = brake_record(self, x, y, v, time, ground, -liftoff_vx, self._fit_h)
+            if rec is not None:
+                rec.fitted_apex = self.fitted_apex(rec.predicted_apex, 0.0, fit)
+                rec.fitted_speed = rec.predicted_speed
+                return rec
         if tm is not None and tm.edges_near(x - 0.3, x + STAIR_REACH + 0.5):
             f = self.stairs.plan(x, y, v, ground, (self._fit_h, self._fit_v))
             if f is not None:
@@ -273,8 +285,9 @@ class FootholdPlanner:
         (its speed then differs; the next hop corrects it)."""
         target = yt - self._fit_h
         a2, fx2 = self._safe_alpha(
-            x, y, v, base, rec.alpha, target, v_here - self._fit_v, rec.energy_input
-        )
+            x, y, v, base, rec.alpha, target, v_here - self._fit_v, rec.energy_input,
+            behind=self._liftoff_vx < -BEHIND_MIN_SPEED,
+        )  # fmt: skip
         if a2 is None:
             return
         h = float(self.terrain_map.terrain(fx2)) - base
@@ -296,8 +309,11 @@ class FootholdPlanner:
         # gain times the speed shortfall so a slow hop speeds up (never backwards).
         # Drifting backwards (the planner's speeds are clipped at 0), the neutral point is
         # behind the hip: place the foot behind it, up to BACKWARD_BRAKE_REACH, to brake.
+        # A drift the brake was asked to stop (faster than BRAKE_MIN_SPEED) but could not
+        # aims at rest, not at the stairs speed: from 0.3-0.6 m/s back, aiming on at the
+        # stairs speed sent the leg forward at 0.9-1.3 m/s into the next riser.
         ts = math.pi * math.sqrt(self.template.mass / self.template.stiffness)
-        vt = self.target_speed(x)
+        vt = 0.0 if self._liftoff_vx < -BRAKE_MIN_SPEED else self.target_speed(x)
         back = self._liftoff_vx < 0.0
         vs = self._liftoff_vx if back else v
         off = 0.5 * vs * ts + RAIBERT_GAIN * (vs - vt)
@@ -322,7 +338,9 @@ class FootholdPlanner:
             foot_x=float(r.foot_x) if math.isfinite(r.foot_x) else self.leg.l0 * math.cos(a),
         )
 
-    def _safe_alpha(self, x, y, v, base, alpha0, target, speed, energy, span=0.175, step=0.0044):
+    def _safe_alpha(
+        self, x, y, v, base, alpha0, target, speed, energy, span=0.175, step=0.0044, behind=False
+    ):
         """A touchdown angle within ``span`` rad of ``alpha0`` (in ``step`` rad) whose
         ballistic foothold is safe: the one from which the template reaches the apex
         ``target`` (m above the landing ground) moving forward with the next speed nearest
@@ -330,14 +348,15 @@ class FootholdPlanner:
         the nearest safe one whose step (with the energy for ``target``, or where none
         reaches it the ``energy`` planned, J) is not predicted more than SAFE_SPEED_MISS
         above ``speed`` where two risers up lie within STAIR_REACH of its foothold, else
-        the nearest safe one. Returns (alpha, foot x) or (None, None)."""
+        the nearest safe one; ``behind``: the foot behind the hip only (drifting back, a
+        foot ahead speeds the drift up). Returns (alpha, foot x) or (None, None)."""
         l0, grav = self.leg.l0, self.leg.gravity
         t = self.terrain_map.terrain
         nearest = first = (None, None)
         best, best_err = (None, None), math.inf
         for k in range(1, int(span / step) + 1):
             for a in (alpha0 - k * step, alpha0 + k * step):
-                if not 0.2 < a < SAFE_ALPHA_MAX:
+                if not (0.2 < a < SAFE_ALPHA_MAX and (a >= 0.5 * math.pi or not behind)):
                     continue
                 fx = x
                 for _ in range(3):

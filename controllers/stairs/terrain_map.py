@@ -63,6 +63,10 @@ class TerrainMap:
              for ex in self.edge_list],
             dtype=float,
         ).reshape(len(self.edge_list), 2)  # fmt: skip
+        #: The edges and the heights beside them seen from the other side (x' = -x): a
+        #: backward drift's brake checks its foothold on them (controllers.stairs.brake).
+        self.mirrored_edges = np.ascontiguousarray(-self.edges[::-1])
+        self.mirrored_sides = np.ascontiguousarray(self.sides[::-1, ::-1])
         self.table_x = mq.table_points()
         self.table = np.asarray(terrain(self.table_x), dtype=float)
         self._heights = self.table.tolist()
