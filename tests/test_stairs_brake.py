@@ -4,9 +4,10 @@
 A leg that stalls before a riser can leave its stance moving backwards. Planned as a leg
 at rest, its foot went ahead of the hip, the drift grew (human stairs, estimator, 5 mm
 map error: to 1.3 m/s down four treads), and the hop that caught it sent the leg on at
-1.3-2.6 m/s into a riser. Now the mirrored deadbeat stops the drift in one stance where
-its foothold is safe, and otherwise the foot still lands behind the hip, a hop in place
-aiming at rest rather than at the stairs speed.
+1.3-2.6 m/s into a riser. Now the mirrored deadbeat all but stops the drift in one
+stance where its foothold is safe (aiming at a slow backward speed, BRAKE_AIM), and
+otherwise the foot still lands behind the hip, a hop in place aiming at rest rather than
+at the stairs speed.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ def test_a_drift_is_braked_behind_the_hip_onto_a_safe_foothold(planner_and_fit, 
     """The brake's foot lands behind the hip, off every nosing by the margin, where the
     template run forward in the mirrored frame (the foot ahead of it at pi - alpha)
     lands: the next apex is the plan's, its speed slowed to at most BRAKE_KEEP of the
-    drift."""
+    drift, still backwards."""
     planner, fit = planner_and_fit
     rec = planner.plan(x, y, 0.0, 10.0, ground, fit, liftoff_vx=-w)
     assert rec.message.startswith("braking a backward drift"), rec.message
@@ -96,23 +97,22 @@ def _next_liftoff(plans, i) -> float:
     return next(vx for vx, _ in plans[i + 1 :] if vx != plans[i][0])
 
 
-def test_a_drift_no_brake_can_stop_is_not_kicked_into_the_next_riser(monkeypatch):
-    """Human stairs, estimator, 5 mm map error, seed 113: a stall on a tread left the leg
-    drifting back at 0.62 m/s where no brake's foothold was safe. The hop in place then
-    aimed at the stairs speed, put the foot 0.17 m behind the hip (99.6 deg), left at
-    1.30 m/s forward and hit the next riser. Aiming at rest it leaves under 0.5 m/s
-    forward and the run completes."""
+def test_a_hop_in_place_from_a_drift_no_brake_can_stop_aims_at_rest(monkeypatch):
+    """Human stairs, estimator, 5 mm map error, seed 242: drifting back at 0.34 m/s where
+    no brake's foothold is safe, the hop in place aims at rest, leaves at +0.22 m/s and
+    the run completes. The rule came from seed 113 (before the brake aimed short of a
+    stop): there the hop in place aimed at the stairs speed, put the foot 0.17 m behind
+    the hip (99.6 deg), left at 1.30 m/s forward and hit the next riser."""
     plans = _spy_on_plans(monkeypatch)
-    run = hop("stairs_human", seed=113, estimator=True, map_error=0.005)
+    run = hop("stairs_human", seed=242, estimator=True, map_error=0.005)
     assert run.summary["status"] == "completed", run.summary["message"]
-    unbraked = [
+    hops = [
         i
         for i, (vx, m) in enumerate(plans)
-        if vx < -BRAKE_MIN_SPEED and not m.startswith("braking")
+        if vx < -BRAKE_MIN_SPEED and m.startswith("hopping in place")
     ]
-    assert unbraked, "the run no longer meets a drift no brake can stop"
-    for i in unbraked:
-        assert plans[i][1].startswith(("hopping in place", "foothold moved")), plans[i][1]
+    assert hops, "the run no longer meets a drift no brake can stop"
+    for i in hops:
         drift, after = -plans[i][0], _next_liftoff(plans, i)
         assert -BRAKE_KEEP * drift < after < 0.5, (drift, after)  # slowed, not kicked on
 

@@ -7,9 +7,11 @@ drifts grew to 1.3 m/s down four treads), and the hop that finally catches it se
 leg on at several times the stairs speed. The template is symmetric under x -> -x, so a
 leg drifting back at ``w`` is a leg running forward at ``w`` in the mirrored frame: there
 the deadbeat places the foot (ahead, which is behind the hip) for the apex target and a
-next speed near zero, and the drift stops in one stance. The next plan then starts from
-rest. Its foothold is checked on the mirrored map as every forward foothold is: off the
-nosings, the foot's path and the straight leg above the edges it passes.
+slow next speed, still backwards, and the drift all but stops in one stance. It aims
+short of a full stop because its outcome scatters with the state's noise, and a slow
+backward hop is safe where a forward one by a riser is not. Its foothold is checked on
+the mirrored map as every forward foothold is: off the nosings, the foot's path and the
+straight leg above the edges it passes.
 Units: m, m/s, rad, J, s.
 """
 
@@ -18,7 +20,7 @@ from __future__ import annotations
 import math
 
 from controllers.stairs import map_queries as mq
-from controllers.stairs.params import BRAKE_KEEP, BRAKE_SPEED_STEP
+from controllers.stairs.params import BRAKE_AIM, BRAKE_KEEP, BRAKE_SPEED_STEP
 from controllers.stairs.records import HopRecord
 
 
@@ -26,12 +28,14 @@ def brake_plan(planner, x: float, y: float, w: float, base: float, target_apex: 
     """The landing that stops a backward drift (module doc) from the apex (``x`` m, ``y`` m
     above ``base`` m, drifting back at ``w`` > 0 m/s), for the next apex ``target_apex``
     (m above the landing ground, the planner's fit offset already taken off): the
-    mirrored deadbeat for next speeds from 0 up in :data:`BRAKE_SPEED_STEP` to
-    :data:`BRAKE_KEEP` x ``w`` in turn until its foothold is safe. Returns (decision in
+    mirrored deadbeat for next speeds from :data:`BRAKE_AIM` up in
+    :data:`BRAKE_SPEED_STEP` to :data:`BRAKE_KEEP` x ``w`` in turn until its foothold is
+    safe. Returns (decision in
     the mirrored frame, real touchdown angle rad, foot x m, landing ground m above
     ``base``) or None when no target gives a safe foothold."""
     tm, gains, leg = planner.terrain_map, planner.gains, planner.leg
-    for k in range(int(BRAKE_KEEP * w / BRAKE_SPEED_STEP) + 1):
+    first = min(round(BRAKE_AIM / BRAKE_SPEED_STEP), int(BRAKE_KEEP * w / BRAKE_SPEED_STEP))
+    for k in range(first, int(BRAKE_KEEP * w / BRAKE_SPEED_STEP) + 1):
         vb = k * BRAKE_SPEED_STEP
         h, landed = 0.0, False
         for _ in range(4):  # the landing height at the foothold it gives: a fixed point

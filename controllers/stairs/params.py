@@ -90,7 +90,12 @@ BRAKE_MIN_SPEED = 0.2
 #: the hip (ahead, it speeds the drift up).
 BEHIND_MIN_SPEED = 0.05
 #: Next apex speeds (m/s, still backwards, in the mirrored frame) a brake aims for in
-#: turn, from 0 up in steps of BRAKE_SPEED_STEP to BRAKE_KEEP of the drift, until its
-#: foothold is safe: stopped, or slowed (the next brake goes on).
+#: turn, from BRAKE_AIM up in steps of BRAKE_SPEED_STEP to BRAKE_KEEP of the drift, until
+#: its foothold is safe: slowed (the next brake goes on). Short of a full stop: on the
+#: 2 cm / 0.1 m/s noise row a brake aimed at 0 left at +0.01 m/s, sd 0.21 (16 brakes),
+#: and one leaving forward at 0.3-0.6 m/s met the next riser; aimed at 0.1 the row read
+#: 2314 of 2400 trials against 2305 (18 fixed, 9 broken), the human stairs 284 of 300
+#: against 281.
+BRAKE_AIM = 0.1
 BRAKE_SPEED_STEP = 0.05
 BRAKE_KEEP = 0.75
