@@ -35,7 +35,7 @@ class StanceThrust:
         before = None if rec is None else (rec.touchdown_angle, rec.foothold_x, rec.foothold_ground)
         self._touchdown = (float(o.time), before, self._ground, self._pending)
         self._enter("I", o.time)
-        length, alpha_meas = self.kinematics.geometry(o)
+        _, alpha_meas = self.kinematics.geometry(o)
         fx, fz = self.kinematics.foot_xz(o)
         ground = float(o.terrain(fx)) if o.terrain is not None else fz
         v = math.hypot(o.body_vel[0], o.body_vel[1])
@@ -47,9 +47,8 @@ class StanceThrust:
         self._bottom_compression = math.nan
         # The stance energy the template asked for and the loss estimates the calibrated
         # stance model reads (at the sensed touchdown speed and angle).
-        self._energy = self._current.energy_input if self._current is not None else 0.0
+        self._energy = rec.energy_input if rec is not None else 0.0
         self._impact, self._damping = self.losses.losses(v, alpha_meas)
-        rec = self._current
         self._plan_screw(o, rec, alpha_meas)
         if rec is not None:
             rec.touchdown_angle = alpha_meas

@@ -25,17 +25,16 @@ from controllers.stairs.records import HopRecord
 
 
 def brake_plan(planner, x: float, y: float, w: float, base: float, target_apex: float):
-    """The landing that stops a backward drift (module doc) from the apex (``x`` m, ``y`` m
-    above ``base`` m, drifting back at ``w`` > 0 m/s), for the next apex ``target_apex``
-    (m above the landing ground, the planner's fit offset already taken off): the
-    mirrored deadbeat for next speeds from :data:`BRAKE_AIM` up in
+    """The landing that slows a backward drift (module doc) from the apex (``x`` m, ``y``
+    m above ``base`` m, drifting back at ``w`` > 0 m/s), for the next apex
+    ``target_apex`` (m above the landing ground, the planner's fit offset already taken
+    off): the mirrored deadbeat for next speeds from :data:`BRAKE_AIM` up in
     :data:`BRAKE_SPEED_STEP` to :data:`BRAKE_KEEP` x ``w`` in turn until its foothold is
-    safe. Returns (decision in
-    the mirrored frame, real touchdown angle rad, foot x m, landing ground m above
-    ``base``) or None when no target gives a safe foothold."""
+    safe. Returns (decision in the mirrored frame, real touchdown angle rad, foot x m,
+    landing ground m above ``base``) or None when no target gives a safe foothold."""
     tm, gains, leg = planner.terrain_map, planner.gains, planner.leg
-    first = min(round(BRAKE_AIM / BRAKE_SPEED_STEP), int(BRAKE_KEEP * w / BRAKE_SPEED_STEP))
-    for k in range(first, int(BRAKE_KEEP * w / BRAKE_SPEED_STEP) + 1):
+    last = int(BRAKE_KEEP * w / BRAKE_SPEED_STEP)
+    for k in range(min(round(BRAKE_AIM / BRAKE_SPEED_STEP), last), last + 1):
         vb = k * BRAKE_SPEED_STEP
         h, landed = 0.0, False
         for _ in range(4):  # the landing height at the foothold it gives: a fixed point
@@ -70,18 +69,14 @@ def brake_record(planner, x, y, v, time, base, w, fit_h) -> HopRecord | None:
     if found is None:
         return None
     res, alpha, fx, h = found
-    apex, speed, energy = float(res.predicted_apex), float(res.predicted_speed), res.energy_input
-    capped = planner.energy.thrust_capped(y, w, res.alpha, h, energy)
-    if capped is not None:
-        energy, step = capped
-        apex, speed = float(step.apex_height), float(step.speed)
-    return HopRecord(
+    rec = HopRecord(
         apex_time=float(time), apex_x=x, apex_height=y, speed=v, ground=base,
         landing_ground=base + h, target_apex=yt, target_speed=0.0, alpha=alpha,
-        energy_input=float(energy), predicted_apex=apex, predicted_speed=-speed,
-        fitted_apex=math.nan, fitted_speed=math.nan,
-        feasible=bool(res.feasible and capped is None),
-        message=f"braking a backward drift of {w:.2f} m/s"
-        + ("; thrust-limited" if capped is not None else ""),
-        predicted_foothold_x=fx,
+        energy_input=float(res.energy_input), predicted_apex=float(res.predicted_apex),
+        predicted_speed=-float(res.predicted_speed), fitted_apex=math.nan,
+        fitted_speed=math.nan, feasible=bool(res.feasible),
+        message=f"braking a backward drift of {w:.2f} m/s", predicted_foothold_x=fx,
     )  # fmt: skip
+    if planner.limit_to_thrust(rec, mirrored=True):
+        rec.feasible = False
+    return rec

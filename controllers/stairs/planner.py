@@ -186,20 +186,25 @@ class FootholdPlanner:
             feasible=False, message="",
         )  # fmt: skip
 
-    def limit_to_thrust(self, rec: HopRecord) -> None:
+    def limit_to_thrust(self, rec: HopRecord, mirrored: bool = False) -> bool:
         """A plan asking the thrust for more than it has (level-ground deadbeat, moved
         footholds and the stairs' last resorts do not check) gets the most it has, and the
-        template's prediction for that: the landing is the same, the prediction honest."""
+        template's prediction for that: the landing is the same, the prediction honest.
+        ``mirrored``: a brake's plan (:mod:`controllers.stairs.brake`), judged in the
+        mirrored frame at the drift's speed, its predicted speed signed. True if capped."""
+        speed, alpha, sign = rec.speed, rec.alpha, 1.0
+        if mirrored:
+            speed, alpha, sign = -self._liftoff_vx, math.pi - rec.alpha, -1.0
         capped = self.energy.thrust_capped(
-            rec.apex_height, rec.speed, rec.alpha, rec.landing_ground - rec.ground,
-            rec.energy_input,
-        )  # fmt: skip
+            rec.apex_height, speed, alpha, rec.landing_ground - rec.ground, rec.energy_input
+        )
         if capped is None:
-            return
+            return False
         rec.energy_input, step = capped
         rec.predicted_apex = float(step.apex_height)
-        rec.predicted_speed = float(step.speed)
+        rec.predicted_speed = sign * float(step.speed)
         rec.message += "; thrust-limited"
+        return True
 
     def _foothold_ok(self, fx, alpha, ground, apex) -> bool:
         if self.stairs is None:
