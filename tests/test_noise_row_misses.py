@@ -3,22 +3,15 @@ must put the row's sds where README says (body state, joint encoders) and nowher
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from conftest import load_script
 
 from leg_sim.rollout_types import RolloutConfig
-
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "noise_row_misses.py"
 
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("noise_row_misses", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("noise_row_misses")
 
 
 @pytest.mark.parametrize(

@@ -2,22 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from conftest import load_script
 
 from leg_sim.commands.hop import hop
-
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "state_offset.py"
 
 
 @pytest.fixture(scope="module")
 def offset_sensing():
-    spec = importlib.util.spec_from_file_location("state_offset", SCRIPT)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    return script.OffsetSensing
+    return load_script("state_offset").OffsetSensing
 
 
 def _run(wrap=None):
