@@ -50,6 +50,7 @@ from leg_sim.commands.studies.robustness import (  # noqa: F401  (re-exported fo
     course_for,
     levels,
     parse_studies,
+    rate_text,
     rough_course,
     run_trial,
     stairs_course,
@@ -151,7 +152,7 @@ def main(argv=None) -> dict:
         causes = ", ".join(f"{c} {m}" for c, m in row["failure_causes"].items()) or "-"
         print(
             f"{row['study']:7s} {row['level']:14s} {row['completed']:4d}/{row['trials']:<4d} "
-            f"{100 * row['success_rate']:5.1f} %  failures: {causes}"
+            f"{rate_text(row)}  failures: {causes}"
         )
     return summary
 

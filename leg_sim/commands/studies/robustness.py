@@ -182,8 +182,34 @@ def tasks(studies: list[str], n: int, seed: int, max_time: float | None) -> list
     return out
 
 
+#: The two-sided 95% quantile of the standard normal, for :func:`wilson_interval`.
+Z95 = 1.959963984540054
+
+
+def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval (fractions, default 95%) of a success rate of
+    ``successes`` in ``trials``: at n = 100 a row's rate is known to about +-4 points, so a
+    threshold such as 95% is judged by the interval, not the rate alone."""
+    n = check_int("trials", trials, lo=1)
+    k = check_int("successes", successes, lo=0, hi=n)
+    p, zz = k / n, z * z
+    centre = (p + zz / (2 * n)) / (1 + zz / n)
+    half = z * ((p * (1 - p) / n + zz / (4 * n * n)) ** 0.5) / (1 + zz / n)
+    # At k = 0 (k = n) the bound is 0 (1) exactly; the formula leaves round-off there.
+    lo = 0.0 if k == 0 else max(0.0, centre - half)
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return lo, hi
+
+
+def rate_text(row: dict) -> str:
+    """A summary row's rate and its 95% interval, in percent (``95.0 % (89.0-97.9)``)."""
+    lo, hi = row["success_interval_95"]
+    return f"{100 * row['success_rate']:5.1f} % ({100 * lo:.1f}-{100 * hi:.1f})"
+
+
 def summarize_records(records: list[dict]) -> dict:
-    """Success rate and failure causes per row and level (records: task keys + result)."""
+    """Success rate, its 95% Wilson interval (``success_interval_95``, fractions) and
+    failure causes per row and level (records: task keys + result)."""
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in records:
         groups.setdefault((r["study"], r["level"]), []).append(r)
@@ -198,6 +224,7 @@ def summarize_records(records: list[dict]) -> dict:
                 "trials": len(rs),
                 "completed": ok,
                 "success_rate": ok / len(rs),
+                "success_interval_95": list(wilson_interval(ok, len(rs))),
                 "failure_causes": dict(Counter(r["status"] for r in failed)),
                 "failures": [{k: r.get(k) for k in FAILURE_KEYS} for r in failed],
             }
@@ -266,7 +293,7 @@ def describe(summary: dict) -> str:
         causes = ", ".join(f"{c} {m}" for c, m in row["failure_causes"].items()) or "-"
         lines.append(
             f"{row['study']:7s} {row['level']:14s} {row['completed']:4d}/"
-            f"{row['trials']:<4d} {100 * row['success_rate']:5.1f} %  failures: {causes}"
+            f"{row['trials']:<4d} {rate_text(row)}  failures: {causes}"
         )
     lines.append(
         f"{summary['n_completed']}/{summary['n_trials']} trials in "
