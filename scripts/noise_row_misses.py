@@ -26,6 +26,8 @@ from multiprocessing import Pool
 
 import numpy as np
 
+from leg_sim.commands.studies.robustness import noise_overrides
+
 SOURCES = ("none", "row", "body", "encoders")
 
 
@@ -34,12 +36,11 @@ def overrides(source: str, sx: float, sv: float) -> dict:
     if source == "none":
         return {}
     if source == "row":
-        return {"noise_length": sx, "noise_rate": sv}
+        return noise_overrides(sx, sv)
     if source == "body":
-        return {"noise_body_length": sx, "noise_body_rate": sv}
+        return noise_overrides(sx, sv, body_only=True)
     if source == "encoders":
-        return {"noise_length": sx, "noise_rate": sv, "noise_body_length": 0.0,
-                "noise_body_rate": 0.0}  # fmt: skip
+        return {**noise_overrides(sx, sv), "noise_body_length": 0.0, "noise_body_rate": 0.0}
     raise ValueError(f"source must be one of {', '.join(SOURCES)}; got {source!r}.")
 
 

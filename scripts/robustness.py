@@ -50,8 +50,8 @@ from leg_sim.commands.studies.robustness import (  # noqa: F401  (re-exported fo
     course_for,
     levels,
     parse_studies,
-    rate_text,
     rough_course,
+    row_text,
     run_trial,
     stairs_course,
     wrong_template,
@@ -149,11 +149,7 @@ def main(argv=None) -> dict:
             flush=True,
         )
     for row in summary.get("table", []):
-        causes = ", ".join(f"{c} {m}" for c, m in row["failure_causes"].items()) or "-"
-        print(
-            f"{row['study']:7s} {row['level']:14s} {row['completed']:4d}/{row['trials']:<4d} "
-            f"{rate_text(row)}  failures: {causes}"
-        )
+        print(row_text(row))
     return summary
 
 

@@ -129,6 +129,15 @@ def levels(study: str) -> list[tuple[str, dict]]:
     return [("known", {})]
 
 
+def noise_overrides(sx: float, sv: float, body_only: bool = False) -> dict:
+    """The rollout config overrides of a noise level: position sd ``sx`` (m) and velocity
+    sd ``sv`` (m/s) on the joint encoders' lengths and rates, which the body state follows,
+    or (``body_only``) on the body state alone."""
+    if body_only:
+        return {"noise_body_length": sx, "noise_body_rate": sv}
+    return {"noise_length": sx, "noise_rate": sv}
+
+
 def run_trial(spec: dict, level: dict, seed: int, max_time: float | None) -> dict:
     """Hop course ``spec`` at ``level`` (noise, template error); the run's outcome."""
     from leg_sim.commands.hop import hop
@@ -136,10 +145,7 @@ def run_trial(spec: dict, level: dict, seed: int, max_time: float | None) -> dic
 
     overrides = {}
     if "noise" in level:
-        sx, sv = level["noise"]
-        overrides = {"noise_length": sx, "noise_rate": sv}  # the body state follows
-        if level.get("body_only"):
-            overrides = {"noise_body_length": sx, "noise_body_rate": sv}
+        overrides = noise_overrides(*level["noise"], body_only=bool(level.get("body_only")))
     ctx = wrong_template(*level["params"]) if "params" in level else contextlib.nullcontext()
     with ROLLOUT_LOCK:
         try:
@@ -205,6 +211,15 @@ def rate_text(row: dict) -> str:
     """A summary row's rate and its 95% interval, in percent (``95.0 % (89.0-97.9)``)."""
     lo, hi = row["success_interval_95"]
     return f"{100 * row['success_rate']:5.1f} % ({100 * lo:.1f}-{100 * hi:.1f})"
+
+
+def row_text(row: dict) -> str:
+    """One summary row as a line: row, level, completed of trials, rate and interval, causes."""
+    causes = ", ".join(f"{c} {m}" for c, m in row["failure_causes"].items()) or "-"
+    return (
+        f"{row['study']:7s} {row['level']:14s} {row['completed']:4d}/"
+        f"{row['trials']:<4d} {rate_text(row)}  failures: {causes}"
+    )
 
 
 def summarize_records(records: list[dict]) -> dict:
@@ -288,13 +303,7 @@ def figures(out: Path, spec: StudySpec, results: list, summary: dict) -> list[Pa
 
 
 def describe(summary: dict) -> str:
-    lines = []
-    for row in summary.get("table", []):
-        causes = ", ".join(f"{c} {m}" for c, m in row["failure_causes"].items()) or "-"
-        lines.append(
-            f"{row['study']:7s} {row['level']:14s} {row['completed']:4d}/"
-            f"{row['trials']:<4d} {rate_text(row)}  failures: {causes}"
-        )
+    lines = [row_text(row) for row in summary.get("table", [])]
     lines.append(
         f"{summary['n_completed']}/{summary['n_trials']} trials in "
         f"{summary['seconds']:.1f} s ({summary['workers']} workers, {summary['backend']})"
