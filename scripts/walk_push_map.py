@@ -76,6 +76,11 @@ class InputProbe:
         probing = self.time > self.push_time and self.count < WINDOW
         return self._planned or probing
 
+    @property
+    def settling(self) -> bool:
+        """The push planner's settling window (the stabiliser's firmer gain), as walked."""
+        return self.planner is not None and self.planner.settling
+
     def command(self, state) -> np.ndarray:
         g, stab = self.ctl.gait, self.ctl.planner.stabiliser
         if self._planned:

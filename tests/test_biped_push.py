@@ -15,12 +15,19 @@ from controllers.walker.push_map import (
     LIMITS_HIGH,
     REFERENCE_VLOS,
     REFITS,
+    SETTLE_VLOS,
     TRUST,
     PushMap,
     PushPlanner,
     load_push_map,
 )
-from controllers.walker.stabiliser import InputProbe, Stabiliser, load_return_map
+from controllers.walker.stabiliser import (
+    SETTLE_INPUT_COST,
+    InputProbe,
+    Stabiliser,
+    load_return_map,
+    lqr_gain,
+)
 from leg_sim.biped_push import TorsoPush
 from leg_sim.cli import main
 from leg_sim.commands.walk import walk
@@ -209,6 +216,63 @@ def test_the_push_planner_starts_at_the_gate_and_hands_back_near_the_fixed_point
     assert brake > 0.02  # a push's 24 J is braked off
     assert planner.engage(False, fixed + [0.005, 0.1, 2.0]) and planner.strides == 2
     assert not planner.engage(False, fixed) and planner.strides == 0
+
+
+def test_the_vlos_after_a_hand_back_are_the_settling_window_and_a_new_push_ends_it():
+    """The hand-back's own VLO (in the band) keeps the walk's gain; the
+    :data:`SETTLE_VLOS` after it are ``settling``, then none; a push inside the window
+    starts the planner and ends the window."""
+    pmap = load_push_map()
+    fixed = pmap.fixed_point
+    pushed = fixed + [-0.008, 0.24, 24.0]
+    planner = PushPlanner(pmap)
+    assert not planner.engage(False, fixed) and not planner.settling
+    assert planner.engage(True, pushed) and not planner.settling
+    assert not planner.engage(False, fixed) and not planner.settling  # the hand-back
+    window = []
+    for _ in range(SETTLE_VLOS + 2):
+        assert not planner.engage(False, fixed)
+        window.append(planner.settling)
+    assert window == [True] * SETTLE_VLOS + [False, False]
+    planner.engage(True, pushed)
+    planner.engage(False, fixed)  # handed back again
+    planner.engage(False, fixed)
+    assert planner.settling
+    assert planner.engage(True, pushed) and not planner.settling
+    assert planner.engage(False, pushed) and not planner.settling  # planned, not settling
+
+
+def test_the_settling_gain_is_the_firmer_lqr_of_the_same_map():
+    """The settling gain is the LQR of the stored map at :data:`SETTLE_INPUT_COST`: it
+    contracts the map faster than the walk's own gain, and the stabiliser uses it only
+    when asked (the same state, different inputs)."""
+    rmap = load_return_map()
+    stab = Stabiliser(rmap)
+    assert np.allclose(stab.settle_gain, lqr_gain(rmap, SETTLE_INPUT_COST), rtol=1e-12)
+    a, b = rmap.state_jacobian, rmap.input_jacobian
+    firm = np.abs(np.linalg.eigvals(a - b @ stab.settle_gain)).max()
+    assert firm < stab.closed_loop_moduli().max() - 0.05
+    state = rmap.fixed_point + [0.001, 0.02, 1.0]
+    assert stab.command(*state, settling=True) != stab.command(*state)
+    assert stab.command(*rmap.fixed_point, settling=True) == stab.command(*rmap.fixed_point)
+
+
+def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back():
+    """A 20 N s push 0.5 ms after seed 12's mid-stance VLO (5.0525 s): the push planner
+    hands back at the 5th VLO after it; with the settling gain the walk is back within
+    the band after 4 strides, and with the walk's own gain in its place the height's
+    residue drifts out again and it takes 7 (measured)."""
+    push = TorsoPush(20.0, 5.053)
+
+    def own_gain(ctl):
+        ctl.planner.stabiliser.settle_gain = ctl.planner.stabiliser.gain
+        return ctl
+
+    settled = walk(None, seed=12, max_time=push.time + 12.0, push=push)
+    lazy = walk(None, seed=12, max_time=push.time + 12.0, push=push, wrap=own_gain)
+    assert settled.summary["status"] == lazy.summary["status"] == "timeout"
+    assert settled.summary["push"]["recovery_strides"] <= 4
+    assert lazy.summary["push"]["recovery_strides"] > 4
 
 
 def test_the_push_planner_steers_to_the_gait_the_walk_had_before_the_push():

@@ -126,6 +126,12 @@ LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
 #: strides (its height gain is weak).
 HANDBACK = np.array([0.13, 0.3, 0.1])
 MAX_STRIDES = 8
+#: The VLOs after the hand-back's (that one is within the band, and planned with the
+#: walk's own gain) that the stabiliser plans with its settling gain
+#: (:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`): four of each leg. Held for
+#: the rest of the walk instead, 84 pushes' counts were the same; started at the
+#: hand-back's own VLO, 120 pushes of 20 N s read 99 within 4 strides against 100.
+SETTLE_VLOS = 8
 #: The VLOs before a push whose sensed mean the planner steers back to (and measures the
 #: hand-back from) in place of the map's fixed point: the LQR-stabilised walk settles
 #: about 0.4 band of y, 0.3 of beta and 0.3 J above that point (noise seeds 0-2, 20 s
@@ -264,25 +270,37 @@ class PushPlanner:
         #: before the push (the map's fixed point where fewer were seen since the start
         #: or the last push).
         self.target = pmap.fixed_point.copy()
+        #: Whether the VLO :meth:`engage` was last asked about is one of the
+        #: :data:`SETTLE_VLOS` after a hand-back (not planned here: the stabiliser plans
+        #: it with its firmer gain).
+        self.settling = False
+        #: VLOs of that window still to come.
+        self._settle_left = 0
 
     def engage(self, pushed: bool, state: np.ndarray) -> bool:
         """Whether this planner plans the VLO at ``state`` (y m, beta rad, E J):
         ``pushed`` (the push gate crossed) starts it, aimed at the mean of the
         :data:`REFERENCE_VLOS` VLOs seen before (:attr:`target`); it goes on until the
-        state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs."""
+        state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs, and
+        the :data:`SETTLE_VLOS` VLOs after that hand-back are :attr:`settling`."""
         if self.strides == 0:
+            self.settling = not pushed and self._settle_left > 0
             if not pushed:
                 self._recent.append(np.asarray(state, float))
+                self._settle_left = max(self._settle_left - 1, 0)
                 return False
+            self._settle_left = 0
             self.strides = 1
             self.target = self.pmap.fixed_point.copy()
             if len(self._recent) == REFERENCE_VLOS:
                 self.target = np.mean(self._recent, axis=0)
             self._recent.clear()
             return True
+        self.settling = False
         miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
         if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES:
             self.strides = 0
+            self._settle_left = SETTLE_VLOS
             return False
         self.strides += 1
         return True

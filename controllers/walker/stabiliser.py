@@ -35,7 +35,10 @@ Over 66-76 deg and brakes of 0-10 cm, where that first stride ends with y within
 (72 deg, 3-10 cm) beta is still 0.15-0.35 rad high: the beta swing, not the energy, is
 what keeps a push's recovery past 4 strides.
 After a push :mod:`controllers.walker.push_map` plans in this stabiliser's place, on a map
-identified from pushed walks with the brake as a third input.
+identified from pushed walks with the brake as a third input, and hands the walk back
+within the recovery band; for the few VLOs after that hand-back the stabiliser acts
+with a firmer gain (:data:`SETTLE_INPUT_COST`): near the gait the linear map holds, and
+the walk's own gain let the hand-back's residue drift out of the band again.
 
 Units: m, rad, J.
 """
@@ -66,6 +69,15 @@ ENERGY_SPAN = 40.0
 STATE_SCALE = np.array([0.002, 0.02, 2.0])
 INPUT_SCALE = np.array([0.05, 10.0])
 INPUT_COST = 100.0
+#: The input cost of the gain the stabiliser plans with for the
+#: :data:`controllers.walker.push_map.SETTLE_VLOS` VLOs after the push planner hands a
+#: pushed walk back: 30, a firmer hold (closed-loop moduli 0.51 against 0.60). At the
+#: walk's own 100 the hand-back's residue (the speed's 0.5-1 band, then a height that
+#: drifts up by one band over two strides while the torso's pitch rate settles) took 27
+#: of 84 pushes of 20 N s past 4 strides (seeds 0-35 at the mid-stance VLO, seeds 0-11
+#: 2 and 4 ms either side); with 30 or 10 from the VLO after the hand-back, 13 of 84.
+#: (Acting harder from the push itself fell: see the module doc.)
+SETTLE_INPUT_COST = 30.0
 #: The most (m) of a VLO height's miss the feedback acts on: on the 2 cm rough course the
 #: height above the stance sole jumps with the ground under it, and acting on all of it
 #: (the sole-relative height of a step onto a bump is no state to steer back) 2 of 10
@@ -140,12 +152,12 @@ def fit_return_map(states: np.ndarray, inputs: np.ndarray, following: np.ndarray
     return ReturnMap(a, b, fixed, nominal, about)
 
 
-def lqr_gain(rmap: ReturnMap) -> np.ndarray:
+def lqr_gain(rmap: ReturnMap, input_cost: float = INPUT_COST) -> np.ndarray:
     """The discrete LQR gain K (2 x 3: rad and J per (m, rad, J)) of ``rmap`` for the
-    module's weights."""
+    module's weights, the inputs' at ``input_cost``."""
     a, b = rmap.state_jacobian, rmap.input_jacobian
     q = np.diag(1.0 / STATE_SCALE**2)
-    r = INPUT_COST * np.diag(1.0 / INPUT_SCALE**2)
+    r = input_cost * np.diag(1.0 / INPUT_SCALE**2)
     with one_blas_thread():  # a 3-state DARE: threads only spin afterwards
         p = solve_discrete_are(a, b, q, r)
     return np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
@@ -176,19 +188,26 @@ def stored_stabiliser(gait, path: Path = RETURN_MAP_PATH) -> Stabiliser | None:
 
 
 class Stabiliser:
-    """The state feedback u = u0 - K (x - x*) on ``rmap`` (module doc)."""
+    """The state feedback u = u0 - K (x - x*) on ``rmap`` (module doc); K is ``gain``,
+    or ``settle_gain`` (input cost :data:`SETTLE_INPUT_COST`) while a pushed walk
+    settles."""
 
     def __init__(self, rmap: ReturnMap):
         self.rmap = rmap
         self.gain = lqr_gain(rmap)
+        self.settle_gain = lqr_gain(rmap, SETTLE_INPUT_COST)
         self.span = np.array([ALPHA_SPAN, ENERGY_SPAN])
 
-    def command(self, y: float, beta: float, energy: float) -> tuple[float, float]:
+    def command(self, y: float, beta: float, energy: float,
+                settling: bool = False) -> tuple[float, float]:  # fmt: skip
         """(touchdown angle rad, energy goal J) for the stride from the VLO (``y`` m,
-        ``beta`` rad, ``energy`` J) now."""
+        ``beta`` rad, ``energy`` J) now; ``settling``: the push planner has just handed
+        the walk back (:attr:`controllers.walker.push_map.PushPlanner.settling`), so the
+        firmer ``settle_gain`` acts."""
         miss = np.array([y, beta, energy]) - self.rmap.fixed_point
         miss[0] = min(max(miss[0], -HEIGHT_MISS_LIMIT), HEIGHT_MISS_LIMIT)
-        change = np.clip(-self.gain @ miss, -self.span, self.span)
+        gain = self.settle_gain if settling else self.gain
+        change = np.clip(-gain @ miss, -self.span, self.span)
         alpha, goal = self.rmap.nominal + change
         return float(alpha), float(goal)
 
@@ -209,7 +228,8 @@ class InputProbe:
         self.spread = np.asarray(spread, dtype=float)
         self.rng = np.random.default_rng(seed)
 
-    def command(self, y: float, beta: float, energy: float) -> tuple[float, float]:
+    def command(self, y: float, beta: float, energy: float,
+                settling: bool = False) -> tuple[float, float]:  # fmt: skip
         """The nominal inputs plus this stride's draw (the state is not read)."""
         alpha, goal = self.nominal + self.rng.uniform(-1.0, 1.0, 2) * self.spread
         return float(alpha), float(goal)

@@ -85,7 +85,8 @@ class VloPlanner:
         self._guess = np.array([gait.alpha0, gait.alpha0])
         #: The feedback on the biped's own return map that replaces the template's deadbeat
         #: (:class:`controllers.walker.stabiliser.Stabiliser`, or anything with its
-        #: ``command(y, beta, energy) -> (alpha, energy_goal)``); None: the template's.
+        #: ``command(y, beta, energy, settling) -> (alpha, energy_goal)``); None: the
+        #: template's.
         #: The stored map's where it was identified for this gait.
         self.stabiliser = stored_stabiliser(gait)
         #: The planner on the map identified from pushed walks that plans the VLOs after a
@@ -159,7 +160,9 @@ class VloPlanner:
             if self.push is not None and self.push.engage(pushed, state):
                 alpha, self.energy_goal, self.planned_brake = self.push.command(state).tolist()
             else:
-                alpha, self.energy_goal = self.stabiliser.command(y, beta, energy - shed)
+                settling = self.push is not None and self.push.settling
+                alpha, self.energy_goal = self.stabiliser.command(y, beta, energy - shed,
+                                                                  settling)  # fmt: skip
         elif self.gait.deadbeat and 0.0 < y < self.template.rest_length:
             angles = self._least_miss(fitted, psi)
             if np.all(np.isfinite(angles)):
