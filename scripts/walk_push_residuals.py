@@ -9,7 +9,9 @@ sd over the pushes of the prediction's miss (y, beta, E in units of the planner'
 ``MISS_SCALE``: the recovery band and the energy of its speed), the inputs' offset from
 the mean input of the strides near the state (in units of ``TRUST``, the planner's
 trust region: 1 is its edge), and how much of the miss a linear function of those
-offsets explains (least squares over every logged stride).
+offsets explains (least squares over every logged stride). The map's prediction is its
+own, without the planner's stride bias (``STRIDE_BIAS``, which these misses measure:
+``--stride-bias-weight 0`` walks the planner without it, as it was measured).
 
 Run ``python scripts/walk_push_residuals.py`` (about a minute for 30 pushes).
 """
@@ -25,6 +27,7 @@ import numpy as np
 from controllers.walker.push_map import (
     INPUT_SCALE,
     MISS_SCALE,
+    STRIDE_BIAS_WEIGHT,
     TRUST,
     PushMap,
     PushPlanner,
@@ -43,16 +46,18 @@ def _recovery_script():
     return mod
 
 
-def planned_strides(seed: int, push: TorsoPush, pmap: PushMap | None = None):
+def planned_strides(seed: int, push: TorsoPush, pmap: PushMap | None = None,
+                    bias_weight: float = STRIDE_BIAS_WEIGHT):  # fmt: skip
     """(per VLO the push planner planned in the walk pushed by ``push``: (state, inputs,
     the map's prediction of the next VLO, the mean input of the strides near the state)
     in the map's units (m, rad, J; rad, J, m); the walk's run, as walked without the
-    log), the planner on ``pmap`` (None: the stored map)."""
+    log), the planner on ``pmap`` (None: the stored map) with ``bias_weight`` of its
+    stride bias."""
     log: list[tuple[np.ndarray, ...]] = []
 
     def logging(ctl):
-        if pmap is not None:
-            ctl.planner.push = PushPlanner(pmap)
+        if pmap is not None or bias_weight != STRIDE_BIAS_WEIGHT:
+            ctl.planner.push = PushPlanner(pmap or load_push_map(), bias_weight=bias_weight)
         planner = ctl.planner.push
         command = planner.command
 
@@ -77,6 +82,8 @@ def main(argv=None) -> int:
     ap.add_argument("--push-shifts", type=float, nargs="+", default=(-4.0, -2.0, 0.0, 2.0, 4.0),
                     help="push times (ms) from the mid-stance VLO")  # fmt: skip
     ap.add_argument("--map", default=None, help="a push map file (default: the stored one)")
+    ap.add_argument("--stride-bias-weight", type=float, default=STRIDE_BIAS_WEIGHT,
+                    help="the planner's weight of its stride bias (0: without it)")  # fmt: skip
     args = ap.parse_args(argv)
     pmap = load_push_map(Path(args.map)) if args.map else None
     by_stride: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
@@ -85,7 +92,7 @@ def main(argv=None) -> int:
         mid = mid_stance_time(None, seed)
         for shift in args.push_shifts:
             push = TorsoPush(args.impulse, mid + 1e-3 * shift)
-            log, _ = planned_strides(seed, push, pmap)
+            log, _ = planned_strides(seed, push, pmap, args.stride_bias_weight)
             for k in range(len(log) - 1):
                 state, inputs, prediction, mean_input = log[k]
                 miss = (log[k + 1][0] - prediction) / MISS_SCALE

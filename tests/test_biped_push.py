@@ -13,9 +13,11 @@ import numpy as np
 
 from controllers.walker.push_map import (
     LIMITS_HIGH,
+    MISS_SCALE,
     REFERENCE_VLOS,
     REFITS,
     SETTLE_VLOS,
+    STRIDE_BIAS,
     TRUST,
     PushMap,
     PushPlanner,
@@ -242,6 +244,29 @@ def test_the_vlos_after_a_hand_back_are_the_settling_window_and_a_new_push_ends_
     assert planner.engage(False, pushed) and not planner.settling  # planned, not settling
 
 
+def test_the_stride_bias_plans_as_a_map_that_predicts_that_much_more():
+    """A bias of d at every planned stride (weight 1) plans exactly as the unbiased
+    planner on a map whose every next VLO is d higher; the stored bias is half-weighted
+    by default and left out past its last stride."""
+    pmap = load_push_map()
+    d = np.array([0.5, -0.3, 1.2])  # bands
+    shifted = PushMap(pmap.states, pmap.inputs, pmap.following + d * MISS_SCALE,
+                      pmap.fixed_point, pmap.nominal, pmap.bandwidth, {})  # fmt: skip
+    biased = PushPlanner(pmap, stride_bias=np.tile(d, (6, 1)), bias_weight=1.0)
+    plain = PushPlanner(shifted, stride_bias=STRIDE_BIAS, bias_weight=0.0)
+    pushed = pmap.fixed_point + [-0.008, 0.24, 24.0]
+    for planner in (biased, plain):
+        planner.engage(True, pushed)
+    # the ridge of the local fits shrinks a shift of the map by under 1e-3 of it
+    assert np.allclose(biased.command(pushed), plain.command(pushed), rtol=0, atol=2e-4)
+    unbiased = PushPlanner(pmap, bias_weight=0.0)
+    unbiased.engage(True, pushed)
+    assert not np.allclose(biased.command(pushed), unbiased.command(pushed), atol=1e-3)
+    default = PushPlanner(pmap)
+    assert np.allclose(default.stride_bias, 0.5 * STRIDE_BIAS * MISS_SCALE)
+    assert np.array_equal(default._bias(len(STRIDE_BIAS) + 1), np.zeros(3))
+
+
 def test_the_settling_gain_is_the_firmer_lqr_of_the_same_map():
     """The settling gain is the LQR of the stored map at :data:`SETTLE_INPUT_COST`: it
     contracts the map faster than the walk's own gain, and the stabiliser uses it only
@@ -258,17 +283,22 @@ def test_the_settling_gain_is_the_firmer_lqr_of_the_same_map():
 
 
 def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back():
-    """A 20 N s push 0.5 ms after seed 12's mid-stance VLO (5.0525 s): the push planner
-    hands back at the 5th VLO after it; with the settling gain the walk is back within
-    the band after 4 strides, and with the walk's own gain in its place the height's
-    residue drifts out again and it takes 7 (measured)."""
+    """A 20 N s push 0.5 ms after seed 12's mid-stance VLO (5.0525 s), the push planner
+    without its stride bias (which alone brings this push back in 3): it hands back at
+    the 5th VLO after the push; with the settling gain the walk is back within the band
+    after 4 strides, and with the walk's own gain in its place the height's residue
+    drifts out again and it takes 7 (measured)."""
     push = TorsoPush(20.0, 5.053)
+
+    def unbiased(ctl):
+        ctl.planner.push = PushPlanner(load_push_map(), bias_weight=0.0)
+        return ctl
 
     def own_gain(ctl):
         ctl.planner.stabiliser.settle_gain = ctl.planner.stabiliser.gain
-        return ctl
+        return unbiased(ctl)
 
-    settled = walk(None, seed=12, max_time=push.time + 12.0, push=push)
+    settled = walk(None, seed=12, max_time=push.time + 12.0, push=push, wrap=unbiased)
     lazy = walk(None, seed=12, max_time=push.time + 12.0, push=push, wrap=own_gain)
     assert settled.summary["status"] == lazy.summary["status"] == "timeout"
     assert settled.summary["push"]["recovery_strides"] <= 4
@@ -313,12 +343,13 @@ def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map
 def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
     """``scripts/walk_push_recovery.py``'s pushes (from the mid-stance VLO nearest 5 s:
     5.053 s on seed 0, 5.055 s on seed 2; 12 s of walking after): 20 N s back within
-    the band after at most 5 strides and 10 N s after at most 2 (measured 3 and 4, 1
-    and 1; all six seeds of the script: 3-4 and 1, and with the push 4 or 2 ms earlier
-    or later 3-9 and 1-3; without the planner's refits 10 N s took 1-4; 11-12 and 7-8
-    with the LQR and the brake alone)."""
+    the band after at most 4 strides, the issue's target, and 10 N s after at most 2
+    (measured 3 and 3, 1 and 1; all six seeds of the script: 2-3 and 1, and with the
+    push 4 or 2 ms earlier or later 2-7 and 1-4; without the planner's stride bias
+    20 N s took 3 and 4, without its refits 10 N s 1-4; 11-12 and 7-8 with the LQR and
+    the brake alone)."""
     for seed, when in ((0, 5.053), (2, 5.055)):
-        for impulse, most in ((20.0, 5), (10.0, 2)):
+        for impulse, most in ((20.0, 4), (10.0, 2)):
             push = TorsoPush(impulse, when)
             run = walk(None, seed=seed, max_time=when + 12.0, push=push)
             assert run.summary["status"] == "timeout"

@@ -110,6 +110,21 @@ MISS_SCALE = np.array([RECOVERY_BAND[0], RECOVERY_BAND[1], 0.8])
 NEXT_WEIGHT = 1.0
 #: The inputs' cost beside the miss's (per :data:`INPUT_SCALE` of change).
 INPUT_COST = 0.1
+#: The map's mean one-step miss (the VLO walked less the map's prediction of it; rows:
+#: the 1st, 2nd and 3rd VLO the planner plans after a push; columns y, beta, E in units
+#: of :data:`MISS_SCALE`) along the planner's own recoveries from 20 N s (seeds 0-5,
+#: the mid-stance VLO and 2 and 4 ms either side: ``scripts/walk_push_residuals.py
+#: --stride-bias-weight 0``). It is systematic: sd 0.09-0.34 band over the 30 pushes
+#: against means up to 2.3. The planner adds :data:`STRIDE_BIAS_WEIGHT` of it to the
+#: map's predictions of those strides (:meth:`PushPlanner.command`). Its size depends
+#: on the path the plan takes, which the correction moves, so it is taken at half
+#: weight (as an iterative learning update would): at full weight 31 of 36 pushes at
+#: the mid-stance VLO (seeds 0-35) were back within 4 strides, as without it, at half
+#: weight 23 of 24 (seeds 0-23, against 22), and on the held-out seeds 24-71 44 of 48
+#: against 38, 2 and 4 ms either side of it (seeds 0-11) 43 of 48 against 40; 10 N s
+#: (60 pushes) all 60 either way. A re-identified map needs it measured again.
+STRIDE_BIAS = np.array([[0.05, 0.02, -1.29], [0.42, 0.08, 2.28], [1.37, 0.84, 1.18]])
+STRIDE_BIAS_WEIGHT = 0.5
 #: How far (rad, J, m) a planned input may stray from the mean input of the strides near
 #: the state, and the inputs' own limits about the nominal ones (the brake from 0).
 TRUST = np.array([0.03, 15.0, 0.03])
@@ -257,11 +272,16 @@ def stored_push_planner(fixed_point: np.ndarray, path: Path = PUSH_MAP_PATH):
 
 class PushPlanner:
     """The inputs after a push on ``pmap`` (module doc), the plan made ``refits`` times
-    again on the fits about its inputs (:meth:`command`)."""
+    again on the fits about its inputs (:meth:`command`), ``bias_weight`` of the map's
+    ``stride_bias`` (rows per planned VLO, units of :data:`MISS_SCALE`) added to its
+    predictions."""
 
-    def __init__(self, pmap: PushMap, refits: int = REFITS):
+    def __init__(self, pmap: PushMap, refits: int = REFITS,
+                 stride_bias: np.ndarray = STRIDE_BIAS,
+                 bias_weight: float = STRIDE_BIAS_WEIGHT):  # fmt: skip
         self.pmap = pmap
         self.refits = refits
+        self.stride_bias = bias_weight * np.asarray(stride_bias, float) * MISS_SCALE
         #: VLOs planned since the push was detected (0: not planning).
         self.strides = 0
         #: The states (y m, beta rad, E J) of the last VLOs not planned here.
@@ -312,21 +332,35 @@ class PushPlanner:
         at ``state`` and at the next VLO it predicts (the one-step plan's); then
         :attr:`refits` times again on the fits about the last plan's inputs (the map's
         response to an input is not linear over the trust region), each stride's inputs
-        still held within :data:`TRUST` of the mean input of the strides near its state."""
-        pmap = self.pmap
-        first = pmap.local(state)
+        still held within :data:`TRUST` of the mean input of the strides near its state.
+        Each fit of the stride from the k-th planned VLO is shifted by that stride's
+        bias (:data:`STRIDE_BIAS`)."""
+        now, after = self._bias(self.strides), self._bias(self.strides + 1)
+
+        def fit(at: np.ndarray, bias: np.ndarray, about: np.ndarray | None = None):
+            following, *rest = self.pmap.local(at, about)
+            return (following + bias, *rest)
+
+        first = fit(state, now)
         ahead = first[0] + first[2] @ (self._one_step(first) * INPUT_SCALE)
-        second = pmap.local(ahead)
+        second = fit(ahead, after)
         plan = self._two_step(first, second, ahead, first[3], second[3])
         centre = first[3]
         for _ in range(self.refits):
             u0, u1 = first[3] + plan[:3] * INPUT_SCALE, second[3] + plan[3:] * INPUT_SCALE
-            near0 = pmap.local(state, about=u0)
+            near0 = fit(state, now, u0)
             ahead = near0[0] + near0[2] @ (u0 - near0[3])
-            second = pmap.local(ahead)
-            near1 = pmap.local(ahead, about=u1)
+            second = fit(ahead, after)
+            near1 = fit(ahead, after, u1)
             plan = self._two_step(near0, near1, ahead, centre, second[3])
         return centre + plan[:3] * INPUT_SCALE
+
+    def _bias(self, stride: int) -> np.ndarray:
+        """What (m, rad, J) the planner adds to the map's prediction of the stride from
+        its ``stride``-th planned VLO (1 the first; zero past :attr:`stride_bias`)."""
+        if 1 <= stride <= len(self.stride_bias):
+            return self.stride_bias[stride - 1]
+        return np.zeros(3)
 
     def _two_step(self, first, second, ahead, centre0, centre1) -> np.ndarray:
         """The two-step plan (units of :data:`INPUT_SCALE` from the trust centres
