@@ -60,6 +60,9 @@ With the refits, of 48 pushes of 20 N s (at the mid-stance VLO nearest 5 s and 2
 ms either side on seeds 0-5, 2 ms either side on seeds 6-11; counted as
 ``scripts/walk_push_recovery.py`` does) 37 are back within 4 strides on the stored map,
 against 26 without; of 10 N s all 48 either way, in 1.5 strides on average against 3.0.
+With the stabiliser's settling gain after the hand-back
+(:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`) and the stride bias
+(:data:`STRIDE_BIAS`), 45 of the 48 at 20 N s (10 N s: 48, in 1.6).
 The map is a large part of it: drawn again by ``scripts/walk_push_map.py`` today (its
 planner has changed since the stored map's rounds) 21 against 17, and with
 ``--draw-seed 1`` 24 against 5; maps probed about the refitting planner itself did no
