@@ -113,19 +113,13 @@ MISS_SCALE = np.array([RECOVERY_BAND[0], RECOVERY_BAND[1], 0.8])
 NEXT_WEIGHT = 1.0
 #: The inputs' cost beside the miss's (per :data:`INPUT_SCALE` of change).
 INPUT_COST = 0.1
-#: The map's mean one-step miss (the VLO walked less the map's prediction of it; rows:
-#: the 1st, 2nd and 3rd VLO the planner plans after a push; columns y, beta, E in units
-#: of :data:`MISS_SCALE`) along the planner's own recoveries from 20 N s (seeds 0-5,
-#: the mid-stance VLO and 2 and 4 ms either side: ``scripts/walk_push_residuals.py
-#: --stride-bias-weight 0``). It is systematic: sd 0.09-0.34 band over the 30 pushes
-#: against means up to 2.3. The planner adds :data:`STRIDE_BIAS_WEIGHT` of it to the
-#: map's predictions of those strides (:meth:`PushPlanner.command`). Its size depends
-#: on the path the plan takes, which the correction moves, so it is taken at half
-#: weight (as an iterative learning update would): at full weight 31 of 36 pushes at
-#: the mid-stance VLO (seeds 0-35) were back within 4 strides, as without it, at half
-#: weight 23 of 24 (seeds 0-23, against 22), and on the held-out seeds 24-71 44 of 48
-#: against 38, 2 and 4 ms either side of it (seeds 0-11) 43 of 48 against 40; 10 N s
-#: (60 pushes) all 60 either way. A re-identified map needs it measured again.
+#: The map's mean one-step miss (the VLO walked less the map's prediction; rows: the 1st,
+#: 2nd and 3rd VLO planned after a push; columns y, beta, E in :data:`MISS_SCALE` units)
+#: along the planner's recoveries from 20 N s (seeds 0-5, 5 push times:
+#: ``scripts/walk_push_residuals.py --stride-bias-weight 0``; sd 0.09-0.34 band). The
+#: planner adds :data:`STRIDE_BIAS_WEIGHT` of it to those strides' predictions: half, as
+#: an iterative learning update would, since the correction moves the path it was measured
+#: on (README, "The biped", for the counts). A re-identified map needs it measured again.
 STRIDE_BIAS = np.array([[0.05, 0.02, -1.29], [0.42, 0.08, 2.28], [1.37, 0.84, 1.18]])
 STRIDE_BIAS_WEIGHT = 0.5
 #: How far (rad, J, m) a planned input may stray from the mean input of the strides near
