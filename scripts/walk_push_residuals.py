@@ -57,7 +57,8 @@ def planned_strides(seed: int, push: TorsoPush, pmap: PushMap | None = None,
 
     def logging(ctl):
         if pmap is not None or bias_weight != STRIDE_BIAS_WEIGHT:
-            ctl.planner.push = PushPlanner(pmap or load_push_map(), bias_weight=bias_weight)
+            chosen = pmap if pmap is not None else load_push_map()
+            ctl.planner.push = PushPlanner(chosen, bias_weight=bias_weight)
         planner = ctl.planner.push
         command = planner.command
 

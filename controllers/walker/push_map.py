@@ -142,7 +142,7 @@ MAX_STRIDES = 8
 #: walk's own gain) that the stabiliser plans with its settling gain
 #: (:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`): four of each leg. Held for
 #: the rest of the walk instead, 84 pushes' counts were the same; started at the
-#: hand-back's own VLO, 120 pushes of 20 N s read 99 within 4 strides against 100.
+#: hand-back's own VLO, 99 of 120 pushes of 20 N s within 4 against 100 (no stride bias).
 SETTLE_VLOS = 8
 #: The VLOs before a push whose sensed mean the planner steers back to (and measures the
 #: hand-back from) in place of the map's fixed point: the LQR-stabilised walk settles
