@@ -6,7 +6,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import mujoco
-import numpy as np
 
 from leg_sim.robot_spec import RobotSpec
 from leg_sim.rollout_types import RolloutConfig
@@ -15,7 +14,6 @@ from leg_sim.rollout_types import RolloutConfig
 def make_stepper(
     spec: RobotSpec,
     cfg: RolloutConfig,
-    contact: np.ndarray,
     near: list[int],
     fault: Callable[[mujoco.MjModel, mujoco.MjData], None] | None,
 ) -> Callable[[], int]:
@@ -29,9 +27,12 @@ def make_stepper(
     a time until that foot's force reaches ``interrupt_force`` (the controller is then
     called early). Which feet to watch is ``near[0]`` (a mask, one bit per foot), which the
     detector leaves after each period (:func:`leg_sim.rollout_kernels.near_feet`). With
-    ``fault``, it is called before every step (steps one at a time) and the steps end at
-    the first foot off the ground (``contact``: per foot 1.0 while it is down, the
-    trackers' ``F_CONTACT`` column) whose force reaches the interrupt force.
+    ``fault``, it is called before every step (steps one at a time, sensors on), under
+    the same contact interrupt: until ``fault`` first changes the state, the run is the
+    one without it, bit for bit (a walk pushed at 15 s walks as the unpushed one until
+    then; the interrupt once watched every foot off the ground under a fault, and a
+    pushed walk's VLOs came up to 2.5 ms apart from the unpushed walk's seconds before
+    the push).
     """
     m, d = spec.model, spec.data
     sd = d.sensordata
@@ -41,7 +42,7 @@ def make_stepper(
     touch = [f.touch_adr for f in spec.feet]
 
     if fault is not None:
-        return _fault_stepper(m, d, k, irq, touch, contact, fault)
+        return _fault_stepper(m, d, k, irq, touch, near, fault)
 
     many = len(touch) > 1
 
@@ -106,22 +107,25 @@ def _fault_stepper(
     k: int,
     irq: float,
     touch: list[int],
-    contact: np.ndarray,
+    near: list[int],
     fault: Callable[[mujoco.MjModel, mujoco.MjData], None],
 ) -> Callable[[], int]:
     """``advance()`` with ``fault(m, d)`` called before every step: up to ``k`` steps, one
-    at a time, sensors on, ending after the first whose force reaches ``irq`` (N, 0: never)
-    at a foot off the ground (``touch``: the feet's touch addresses, ``contact``: 1.0 per
-    foot down)."""
+    at a time, sensors on, ending after the first whose force reaches ``irq`` (N) at a
+    foot the contact interrupt watches (``near[0]``'s bits over ``touch``, the feet's
+    touch addresses), as :func:`make_stepper`'s own steps do."""
     sd = d.sensordata
     step = mujoco.mj_step
 
     def advance_with_fault() -> int:
+        mask = near[0]
+        watched = [a for i, a in enumerate(touch) if mask >> i & 1]
         for n in range(1, k + 1):
             fault(m, d)
             step(m, d)
-            if irq and any(not contact.item(i) and sd[a] >= irq for i, a in enumerate(touch)):
-                return n
+            for b in watched:
+                if sd[b] >= irq:
+                    return n
         return k
 
     return advance_with_fault

@@ -72,7 +72,6 @@ from leg_sim.model_ids import raw_model_data
 from leg_sim.robot_spec import RobotSpec
 from leg_sim.rollout_events import Ending, EventRecord, foot_trackers, make_detector
 from leg_sim.rollout_io import Drives, Logger, make_drives, make_logger, make_sense
-from leg_sim.rollout_kernels import F_CONTACT
 from leg_sim.rollout_stepper import make_stepper
 from leg_sim.rollout_types import (  # noqa: F401  (re-exported: the public API)
     ACTUATORS,
@@ -157,7 +156,7 @@ def rollout(
     stages = _Stages(
         sense=make_sense(spec, cfg, height if known_course else None),
         drives=make_drives(spec),
-        advance=make_stepper(spec, cfg, feet[:, F_CONTACT], near, fault),
+        advance=make_stepper(spec, cfg, near, fault),
         detect=make_detector(
             spec, cfg, feet, ground, end_x, float(d.time) + cfg.max_time, record, near,
             fault_injected=fault is not None,

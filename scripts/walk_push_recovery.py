@@ -30,7 +30,7 @@ import numpy as np
 
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
-from leg_sim.commands.walk_summary import SETTLE_REFERENCE, push_summary_of
+from leg_sim.commands.walk_summary import SETTLE_REFERENCE, after_push, push_summary_of
 
 #: VLOs after a push the excursions are listed for.
 LISTED = 8
@@ -78,7 +78,7 @@ def mid_stance_time(wrap, seed: int, near: float = 5.0) -> float:
 
 
 def excursions(run, push, own: np.ndarray) -> np.ndarray:
-    """Rows per VLO after ``push`` (the first :data:`LISTED`): |y|, |beta|, |speed|
+    """Rows per VLO after ``push`` has ended (the first :data:`LISTED`): |y|, |beta|, |speed|
     deviation from the pre-push mean in band units (``own``), the energy over the
     pre-push mean (J) and the brake set at that VLO (cm; 0: none)."""
     times, states = vlo_states(run)
@@ -87,7 +87,7 @@ def excursions(run, push, own: np.ndarray) -> np.ndarray:
     ref = states[before][-SETTLE_REFERENCE:].mean(axis=0)
     e_ref = energy[before][-SETTLE_REFERENCE:].mean()
     brakes = dict(run.controller.push_brakes)
-    after = np.flatnonzero(~before)[:LISTED]
+    after = np.flatnonzero(times > after_push(push))[:LISTED]
     return np.array([(*np.abs(states[k] - ref) / own, energy[k] - e_ref,
                       100.0 * brakes.get(float(times[k]), 0.0)) for k in after])  # fmt: skip
 

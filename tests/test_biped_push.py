@@ -120,6 +120,32 @@ def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
     assert "recovery_strides" not in push_summary_of((times, states), TorsoPush(20.0, 9.5))
 
 
+def test_a_vlo_while_the_push_acts_is_no_stride_after_it():
+    """The count starts at the push's end: a push from 4 ms before VLO 10 (over 0.1 s)
+    and one from 2 ms after it both count VLO 11 as the first stride after the push
+    (from the push's start, the first counted VLO 10, 4 ms into the push)."""
+    times = np.arange(20.0)
+    states = np.zeros((20, 3))
+    states[[11, 12], 1] = 0.1
+    early, late = (push_summary_of((times, states), TorsoPush(20.0, t), band=RECOVERY_BAND)
+                   for t in (9.996, 10.002))  # fmt: skip
+    assert early["recovery_strides"] == late["recovery_strides"] == 2
+
+
+def test_a_pending_push_leaves_the_walk_bit_for_bit_until_it_starts():
+    """Same seed, same bits: a walk with a push due at 5.5 s is the unpushed walk until
+    then (every VLO's time and state; the push's per-step hook once made the contact
+    interrupt watch every foot off the ground, and the VLOs came up to 2.5 ms apart from
+    4 s on), and differs after it."""
+    push = TorsoPush(20.0, 5.5)
+    plain, pushed = (walk(None, seed=64, max_time=7.0, push=p) for p in (None, push))
+    rows = [[(r.time, r.y, r.beta, r.energy, r.alpha) for r in run.controller.planner.records]
+            for run in (plain, pushed)]  # fmt: skip
+    before = [[r for r in run if r[0] <= push.time] for run in rows]
+    assert len(before[0]) > 8 and before[0] == before[1]
+    assert rows[0][len(before[0])] != rows[1][len(before[1])]
+
+
 def test_a_20_n_s_push_at_mid_stance_is_walked_off(capsys):
     """``leg-sim walk --push 20 --push-time 5``: the 0.1 s push spans the mid-stance VLO
     at 5.05 s; the biped walks on and is back within its noise band after 5 strides in

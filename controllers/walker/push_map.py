@@ -58,15 +58,13 @@ this module.
 
 With the refits, of 48 pushes of 20 N s (at the mid-stance VLO nearest 5 s and 2 and 4
 ms either side on seeds 0-5, 2 ms either side on seeds 6-11; counted as
-``scripts/walk_push_recovery.py`` does) 37 are back within 4 strides on the stored map,
-against 26 without; of 10 N s all 48 either way, in 1.5 strides on average against 3.0.
-With the stabiliser's settling gain after the hand-back
+``scripts/walk_push_recovery.py`` does) 37 were back within 4 strides, against 26
+without; with the stabiliser's settling gain after the hand-back
 (:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`) and the stride bias
-(:data:`STRIDE_BIAS`), 45 of the 48 at 20 N s (10 N s: 48, in 1.6).
-The map is a large part of it: drawn again by ``scripts/walk_push_map.py`` today (its
-planner has changed since the stored map's rounds) 21 against 17, and with
-``--draw-seed 1`` 24 against 5; maps probed about the refitting planner itself did no
-better (``--refits 2``: 9 of 48; with a round drawn over the whole trust region, 5).
+(:data:`STRIDE_BIAS`) 45; on pushed walks that are the unpushed ones until the push,
+the strides counted from the push's end, 48 (README, "The biped", for every count).
+The map is a large part of it: maps drawn again by ``scripts/walk_push_map.py`` read 21
+and 24 (17 and 5 without the refits); maps probed about the refitting planner, 9 and 5.
 
 ``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
 walks under this planner with random inputs) into ``models/walk_push_map.json``: 1506
@@ -120,6 +118,8 @@ INPUT_COST = 0.1
 #: planner adds :data:`STRIDE_BIAS_WEIGHT` of it to those strides' predictions: half, as
 #: an iterative learning update would, since the correction moves the path it was measured
 #: on (README, "The biped", for the counts). A re-identified map needs it measured again.
+#: (Measured again on pushed walks that are the unpushed ones until the push: within 0.7
+#: sd of these, and planning with it was no better, 163 of 168 within 4 against 165.)
 STRIDE_BIAS = np.array([[0.05, 0.02, -1.29], [0.42, 0.08, 2.28], [1.37, 0.84, 1.18]])
 STRIDE_BIAS_WEIGHT = 0.5
 #: How far (rad, J, m) a planned input may stray from the mean input of the strides near

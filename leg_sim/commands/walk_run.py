@@ -24,7 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from leg_sim.commands.walk_sensing import biped_rollout
-from leg_sim.commands.walk_summary import DEFAULT_COURSE, WalkRun, gait_summary, push_summary_of
+from leg_sim.commands.walk_summary import (
+    DEFAULT_COURSE,
+    WalkRun,
+    after_push,
+    gait_summary,
+    push_summary_of,
+)
 from leg_sim.validation import check_int, check_real
 
 #: Running speeds (m/s) the running controller is asked for.
@@ -115,10 +121,11 @@ def apex_states(ctl) -> tuple[np.ndarray, np.ndarray]:
 
 def run_recovery_strides(ctl, push) -> int | None:
     """How many strides (apexes, one a step) a pushed run took to recover: the count of
-    apexes after the push's start before the first one from which every later apex has
-    its height and speed within :data:`RUN_SETTLE_TOLERANCE` of their mean over the
-    :data:`RUN_SETTLE_REFERENCE` apexes before the push (at least three such apexes end
-    the run; None: not recovered, or too few apexes before the push)."""
+    apexes after the push (:func:`~leg_sim.commands.walk_summary.after_push`: its end)
+    before the first one from which every later apex has its height and speed within
+    :data:`RUN_SETTLE_TOLERANCE` of their mean over the :data:`RUN_SETTLE_REFERENCE`
+    apexes before the push (at least three such apexes end the run; None: not
+    recovered, or too few apexes before the push)."""
     from leg_sim.walk_metrics import strides_to_settle
 
     times = np.array([a.time for a in ctl.apexes])
@@ -126,7 +133,7 @@ def run_recovery_strides(ctl, push) -> int | None:
     before = states[times <= push.time][-RUN_SETTLE_REFERENCE:]
     if len(before) < RUN_SETTLE_REFERENCE:
         return None
-    return strides_to_settle(times, states, push.time, before.mean(axis=0),
+    return strides_to_settle(times, states, after_push(push), before.mean(axis=0),
                              np.array(RUN_SETTLE_TOLERANCE))  # fmt: skip
 
 

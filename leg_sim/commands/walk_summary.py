@@ -43,7 +43,8 @@ def push_summary_of(gait_states: tuple[np.ndarray, np.ndarray], push, band=None)
     ``band`` (the gait's own noise band, per state column, e.g. :data:`RECOVERY_BAND`),
     ``recovery_strides``: the same count with the band as the tolerance (the VLOs after
     the push until every later one, at least three to the end, is back within the
-    band of the pre-push mean; None: not by the end)."""
+    band of the pre-push mean; None: not by the end). Both count the VLOs after the
+    push has ended (:func:`after_push`)."""
     from leg_sim.walk_metrics import strides_to_settle
 
     times, states = gait_states
@@ -55,9 +56,17 @@ def push_summary_of(gait_states: tuple[np.ndarray, np.ndarray], push, band=None)
     for key, tolerance in bands.items():
         out[key] = None
         if len(before) == SETTLE_REFERENCE:
-            out[key] = strides_to_settle(times, states, push.time, before.mean(axis=0),
+            out[key] = strides_to_settle(times, states, after_push(push), before.mean(axis=0),
                                          np.array(tolerance))  # fmt: skip
     return out
+
+
+def after_push(push) -> float:
+    """The time (s) from which a push's recovery counts strides: its end. The reference
+    is the gait before its start, so a VLO (or apex) while the push acts is neither: it
+    is no stride after the push. (Counted from the start, a push 4 ms before a VLO had one
+    stride less than one 2 ms after it, the VLO 4 ms into the push counted as the first.)"""
+    return push.time + push.duration
 
 
 def gait_summary(res, physics, initially: dict[str, bool], start_downs: int) -> dict:
