@@ -123,6 +123,28 @@ def test_the_estimate_tracks_the_true_torso_over_the_walk(estimated_walk):
     assert err[4] < 0.003
 
 
+def test_a_20_n_s_push_is_walked_off_on_the_estimate_and_the_estimate_follows_it(tmp_path):
+    """Through the estimator, a 20 N s push at the mid-stance VLO (seed 3) is back in the
+    band within 4 strides (measured 3, on the VLOs the controller estimates: what
+    ``leg-sim walk --estimator --push`` reports; seeds 0-71 all within 3), and the
+    estimate follows the pushed torso within the unpushed walk's bounds (measured: x 8
+    mm, z 0.4 mm, vx and vz 7 mm/s, pitch 1.2 mrad)."""
+    from leg_sim.biped_push import TorsoPush
+
+    plain = walk(None, seed=3, max_time=6.0, estimator=True)
+    mid = min((r.time for r in plain.controller.planner.records), key=lambda t: abs(t - 5.0))
+    log = tmp_path / "pushed.csv"
+    out = walk(None, seed=3, max_time=10.0, push=TorsoPush(20.0, mid), estimator=True,
+               record_estimate=True, log_path=log)  # fmt: skip
+    assert out.summary["status"] == "timeout", out.summary["message"]
+    strides = out.summary["push"]["recovery_strides"]
+    assert strides is not None and strides <= 4
+    err = np.abs(_tracking_errors(out, log)).max(axis=0)
+    assert err[0] < 0.04 and err[1] < 0.003
+    assert err[2] < 0.02 and err[3] < 0.02
+    assert err[4] < 0.003
+
+
 def test_the_biped_runs_on_the_estimate_and_the_estimate_tracks_it(tmp_path):
     """The run (flight and single stance) on the estimate: no fall over 10 s, apex errors
     within the truth test's bounds (2 cm, 0.1 m/s rms; measured on the estimate over
