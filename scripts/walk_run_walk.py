@@ -6,7 +6,9 @@ from a second after the launch, the last 2 s' flight and double support, the fal
 times). A second change at 0 asks for walk to run only (``--gait walk-run``).
 
 Run: ``.venv/bin/python scripts/walk_run_walk.py [--seeds 4] [--speeds 2.5,3]
-[--run-at 2] [--walk-at 6,8,10] [--courses flat] [--after 6]``. Prints Markdown.
+[--run-at 2] [--walk-at 6,8,10] [--courses flat] [--after 6] [--estimator]``
+(``--estimator``: the controllers see the onboard sensors through the state estimator).
+Prints Markdown.
 """
 
 from __future__ import annotations
@@ -24,12 +26,12 @@ from leg_sim.commands.walk_change import change_gaits, phase_fractions  # noqa: 
 
 
 def _measures(course: str, speed: float, run_at: float, walk_at: float, seed: int,
-              after: float) -> dict:  # fmt: skip
+              after: float, estimator: bool = False) -> dict:  # fmt: skip
     """One rollout's measures (see the module doc); ``walk_at`` 0: no walk again."""
     schedule = ((run_at, "run"), (walk_at, "walk")) if walk_at > 0 else ((run_at, "run"),)
     end = (walk_at if walk_at > 0 else run_at + 2.0) + after
     out = change_gaits(course, run_speed=speed, schedule=schedule, start="walk", seed=seed,
-                       max_time=end)  # fmt: skip
+                       max_time=end, estimator=estimator)  # fmt: skip
     s, ctl = out.summary, out.controller
     m = {"ok": s["status"] in ("timeout", "completed"), "end": s["sim_time"]}
     runs = [c["time"] for c in s["gait_changes"] if c["to"] == "run"]
@@ -69,6 +71,7 @@ def main() -> None:
     p.add_argument("--walk-at", default="6,8,10")
     p.add_argument("--courses", default="flat")
     p.add_argument("--after", type=float, default=6.0, help="s simulated after the last change")
+    p.add_argument("--estimator", action="store_true", help="behind the state estimator")
     args = p.parse_args()
     floats = lambda text: [float(v) for v in text.split(",")]  # noqa: E731
     print(
@@ -80,7 +83,8 @@ def main() -> None:
         for speed in floats(args.speeds):
             for run_at in floats(args.run_at):
                 for walk_at in floats(args.walk_at):
-                    ms = [_measures(course, speed, run_at, walk_at, seed, args.after)
+                    ms = [_measures(course, speed, run_at, walk_at, seed, args.after,
+                                    args.estimator)
                           for seed in range(args.seeds)]  # fmt: skip
                     label = f"{course}, {speed:g} m/s, {run_at:g} / {walk_at:g} s"
                     print(_row(label, ms), flush=True)

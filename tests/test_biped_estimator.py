@@ -1,8 +1,8 @@
 """The biped senses through an estimator: its ``sensing="imu"`` observation carries no
 torso state, its accelerometer reads in the pitching torso's frame, and with
-``estimator=True`` the walking and running controllers see the state estimator's torso
-state (controllers/walker/estimator.py) and still walk and run; the estimate tracks the
-simulator's torso within stated bounds."""
+``estimator=True`` the walking and running controllers, and the gait changes between
+them, see the state estimator's torso state (controllers/walker/estimator.py) and still
+walk and run; the estimate tracks the simulator's torso within stated bounds."""
 
 from __future__ import annotations
 
@@ -202,7 +202,32 @@ def test_the_hoppers_imu_stays_in_world_axes_with_the_same_operations():
         before = now
 
 
-def test_cli_rejects_the_estimator_with_the_gait_change(capsys):
-    assert main(["walk", "--gait", "run-walk", "--estimator", "--max-time", "1"]) == 2
-    err = capsys.readouterr().err
-    assert "--estimator" in err and "Traceback" not in err
+def test_walk_run_walk_on_the_estimate_without_a_fall_and_the_estimate_tracks_it(tmp_path):
+    """The gait changes through the estimator (seed 0): walk, run from 2 s (launched at
+    3.15 s), walk again from 8 s, no fall; double support in the last walk, flight in
+    the run; the estimate within the run's bounds (measured over seeds 0-7: x 2.9 cm,
+    z 1.9 mm, vx 4.6 cm/s, vz 1.2 cm/s, pitch 2.4 mrad)."""
+    from leg_sim.commands.walk_change import change_gaits, phase_fractions
+
+    log = tmp_path / "wrw.csv"
+    out = change_gaits(None, run_speed=2.5, schedule=((2.0, "run"), (8.0, "walk")),
+                       start="walk", seed=0, max_time=12.0, estimator=True,
+                       record_estimate=True, log_path=log)  # fmt: skip
+    s = out.summary
+    assert s["status"] == "timeout", s["message"]
+    assert s["estimator"] is True and s["final_gait"] == "walk"
+    (launch, _), (back, _) = s["switches"]
+    flight, double = phase_fractions(out.result, launch + 1.0, back)
+    assert flight > 0.3 and double == 0.0, (flight, double)
+    flight, double = phase_fractions(out.result, 10.0, 12.0)
+    assert flight < 0.05 and double > 0.2, (flight, double)
+    err = np.abs(_tracking_errors(out, log)).max(axis=0)
+    assert err[0] < 0.04 and err[1] < 0.006
+    assert err[2] < 0.1 and err[3] < 0.1
+    assert err[4] < 0.006
+
+
+def test_cli_gait_change_with_the_estimator_says_so(capsys):
+    assert main(["walk", "--gait", "run-walk", "--estimator", "--max-time", "1", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["estimator"] is True and s["status"] == "timeout"

@@ -81,7 +81,7 @@ def test_walk_run_json_names_the_change(capsys):
         (["--gait", "walk-run", "--switch-back-time", "9"], "--switch-back-time"),
         (["--gait", "walk-run", "--switch-time", "-1"], "--switch-time"),
         (["--gait", "walk-run-walk", "--speed", "1.1"], "--speed"),
-        (["--gait", "walk-run", "--estimator"], "--estimator"),
+        (["--gait", "walk-run", "--push", "20", "--push-time", "3"], "--push"),
     ],
 )  # fmt: skip
 def test_bad_walk_run_flags_exit_2_with_one_sentence(capsys, argv, flag):

@@ -245,8 +245,6 @@ def _change(args: argparse.Namespace, course, speed: float, push):
 
     if push is not None:
         raise InputError(f"--push works with --gait walk or run, not {args.gait}.")
-    if args.estimator:
-        raise InputError(f"--estimator works with --gait walk or run, not {args.gait}.")
     schedule = _schedule(args)
     start = CHANGES[args.gait][0]
     max_time = args.max_time
@@ -254,7 +252,7 @@ def _change(args: argparse.Namespace, course, speed: float, push):
         max_time = 20.0 if start == "run" else schedule[-1][0] + 8.0
     return change_gaits(course, run_speed=speed, schedule=schedule, start=start,
                         seed=args.seed, log_path=args.log, blind=args.blind,
-                        max_time=max_time)  # fmt: skip
+                        max_time=max_time, estimator=args.estimator)  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:

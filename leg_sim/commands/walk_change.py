@@ -41,12 +41,16 @@ def change_gaits(
     log_path: str | Path | None = None,
     run_overrides: dict | None = None,
     blind: bool = False,
+    estimator: bool = False,
+    record_estimate: bool = False,
 ) -> WalkRun:
     """Start in ``start`` (``"walk"`` or ``"run"``) and change gait per ``schedule``
     ((time s, gait) pairs), walking at ``walk_speed`` (m/s, in
     :data:`leg_sim.commands.walk.SPEED_RANGE`) and running toward ``run_speed`` (m/s, in
     :data:`leg_sim.commands.walk_run.RUN_SPEED_RANGE`), for ``max_time`` (s) over
-    ``course`` (as ``leg-sim walk``; ``blind``: no course map for the controllers)."""
+    ``course`` (as ``leg-sim walk``; ``blind``: no course map for the controllers;
+    ``estimator``: the controllers behind the state estimator, ``record_estimate``
+    keeping its history, as :func:`leg_sim.commands.walk.walk`)."""
     from controllers.walker.gait_change import GaitChangeController
     from controllers.walker.run_params import RunGait
     from leg_sim.biped_physics import biped_scene
@@ -70,12 +74,14 @@ def change_gaits(
     ctl = GaitChangeController(geometry, walk_gait, run_gait, schedule, start=start)
     if start == "run":
         flight_start(physics, geometry, run_gait, ctl.alpha)
-    res, _ = biped_rollout(physics, ctl, crs, geometry, speed=run_speed, seed=seed,
-                           max_time=max_time, log_path=log_path, estimator=False,
-                           record_estimate=False, push=None, blind=blind)  # fmt: skip
+    res, driver = biped_rollout(physics, ctl, crs, geometry, speed=run_speed, seed=seed,
+                                max_time=max_time, log_path=log_path, estimator=estimator,
+                                record_estimate=record_estimate, push=None,
+                                blind=blind)  # fmt: skip
     walking = start == "walk"
     summary = gait_summary(res, physics, initially={"left": walking}, start_downs=int(walking))
     summary["blind"] = bool(blind)
+    summary["estimator"] = bool(estimator)
     errors, prediction = apex_errors(ctl, run_gait)
     summary.update(
         vlo_error_rms=list(ctl.planner.vlo_error_rms()),
@@ -91,7 +97,7 @@ def change_gaits(
         gait_changes=gait_changes(start, ctl.switches),
         final_gait=ctl.switches[-1][1] if ctl.switches else start,
     )
-    return WalkRun(res, ctl, physics, summary)
+    return WalkRun(res, ctl, physics, summary, driver)
 
 
 def gait_changes(start: str, switches) -> list[dict]:
