@@ -16,7 +16,7 @@ the first ``--strides`` VLOs the push planner plans:
    ``TRUST`` (only up: the brake at 0) and everything else the walk's own; the central
    difference of the next VLO (y, beta, E) per unit input (about the planned input, or
    with ``--at-mean`` about the mean input of the map's strides there) against the
-   local fit's input Jacobian (:meth:`controllers.walker.push_map.PushMap.local`) about
+   local fit's input Jacobian (:meth:`controllers.walker.push_fit.PushMap.local`) about
    the strides' mean input and about the input the response is measured at (its
    ``about``), all as the next VLO's change (units of ``MISS_SCALE``) per ``TRUST`` of
    input.
@@ -33,14 +33,8 @@ from pathlib import Path
 import numpy as np
 from walk_push_residuals import _recovery_script, planned_strides
 
-from controllers.walker.push_map import (
-    MISS_SCALE,
-    STATE_SCALE,
-    TRUST,
-    PushMap,
-    PushPlanner,
-    load_push_map,
-)
+from controllers.walker.push_fit import STATE_SCALE, TRUST, PushMap, load_push_map
+from controllers.walker.push_map import MISS_SCALE, PushPlanner
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
 

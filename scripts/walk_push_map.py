@@ -1,6 +1,6 @@
 """Identify the walking biped's VLO map at pushed states (``models/walk_push_map.json``).
 
-The map (:class:`controllers.walker.push_map.PushMap`) is the pushed strides themselves,
+The map (:class:`controllers.walker.push_fit.PushMap`) is the pushed strides themselves,
 fitted locally at each state. They come from forward pushes (impulse drawn from
 :data:`IMPULSES`, starting at a uniform phase of the stride after 4.6 s, noise seeds
 0-9) whose first :data:`WINDOW` VLOs after the push get random inputs: the planner's own
@@ -8,12 +8,12 @@ fitted locally at each state. They come from forward pushes (impulse drawn from
 return map's LQR and the landing brake; each later round about the push planner on the
 strides gathered so far (so the strides cover the states that planner visits). The
 last ``--wide-rounds`` rounds draw about the planner over ``--wide-spread``, by default
-its whole trust region (:data:`controllers.walker.push_map.TRUST`): the planner works at
+its whole trust region (:data:`controllers.walker.push_fit.TRUST`): the planner works at
 the edge of that region, where the response to an input is not the one about the
 strides' mean input (the E_goal's on the next VLO's energy, 0.06 J/J about the mean and
 0.51 J/J at the planned input at the first planned VLO after 20 N s, the fit 0.24:
 ``scripts/walk_push_jacobian.py``), and the local fit about a planned input
-(:meth:`~controllers.walker.push_map.PushMap.local`'s ``about``) needs strides there,
+(:meth:`~controllers.walker.push_fit.PushMap.local`'s ``about``) needs strides there,
 drawn independently of the state; yet maps with such a round recovered worse (5 of 48
 pushes of 20 N s within 4 strides, :mod:`controllers.walker.push_map`; 0 of 30 with
 every round drawn so wide, with or without the refits), so there are none by default.
@@ -36,7 +36,8 @@ from multiprocessing import Pool
 
 import numpy as np
 
-from controllers.walker.push_map import PUSH_MAP_PATH, TRUST, PushMap, PushPlanner
+from controllers.walker.push_fit import PUSH_MAP_PATH, TRUST, PushMap
+from controllers.walker.push_map import PushPlanner
 from controllers.walker.stabiliser import load_return_map
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk

@@ -24,15 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.walker.push_map import (
-    INPUT_SCALE,
-    MISS_SCALE,
-    STRIDE_BIAS_WEIGHT,
-    TRUST,
-    PushMap,
-    PushPlanner,
-    load_push_map,
-)
+from controllers.walker.push_fit import INPUT_SCALE, TRUST, PushMap, load_push_map
+from controllers.walker.push_map import MISS_SCALE, STRIDE_BIAS_WEIGHT, PushPlanner
 from leg_sim.biped_push import TorsoPush
 from leg_sim.commands.walk import walk
 

@@ -10,7 +10,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from controllers.walker.push_fit import MIN_SUPPORT, TRUST, PushMap, load_push_map
 from controllers.walker.push_map import (
     LIMITS_HIGH,
     MISS_SCALE,
@@ -18,10 +20,7 @@ from controllers.walker.push_map import (
     REFITS,
     SETTLE_VLOS,
     STRIDE_BIAS,
-    TRUST,
-    PushMap,
     PushPlanner,
-    load_push_map,
 )
 from controllers.walker.stabiliser import (
     SETTLE_INPUT_COST,
@@ -34,6 +33,7 @@ from leg_sim.biped_push import TorsoPush
 from leg_sim.cli import main
 from leg_sim.commands.walk import walk
 from leg_sim.commands.walk_summary import RECOVERY_BAND, SETTLE_REFERENCE, push_summary_of
+from leg_sim.rollout_types import STATUSES
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
@@ -244,6 +244,35 @@ def test_the_push_planner_starts_at_the_gate_and_hands_back_near_the_fixed_point
     assert brake > 0.02  # a push's 24 J is braked off
     assert planner.engage(False, fixed + [0.005, 0.1, 2.0]) and planner.strides == 2
     assert not planner.engage(False, fixed) and planner.strides == 0
+
+
+def test_the_push_planner_plans_only_where_the_map_has_strides():
+    """Far from every pushed stride (a VLO whose velocity points 1.5 rad down, as a
+    stairs walk met on its way to a fall) the map has no support: its fit refuses with
+    one sentence, the planner does not start there, and a plan that reaches such a state
+    is handed back. Near a push's state the support is that of tens of strides."""
+    pmap = load_push_map()
+    fixed = pmap.fixed_point
+    pushed = fixed + [-0.008, 0.24, 24.0]
+    lost = np.array([0.9906, -1.5423, 902.3])
+    assert pmap.support(pushed) > 10.0
+    assert pmap.support(lost) < MIN_SUPPORT
+    with pytest.raises(ValueError, match="no pushed stride"):
+        pmap.local(np.array([0.99, 2.46, 827.3]))
+    planner = PushPlanner(pmap)
+    assert not planner.engage(True, lost) and planner.strides == 0 and not planner.settling
+    assert planner.engage(True, pushed) and planner.strides == 1
+    assert not planner.engage(False, lost) and planner.strides == 0
+
+
+def test_a_stairs_walk_into_states_no_push_reached_ends_with_a_status():
+    """Seed 7 on ``biped_stairs`` with a 6 cm landing brake crosses the push gate at VLOs
+    no pushed stride is near (beta -1.54 and +2.46 rad); the walk ends with its status
+    (measured: fell at 13.2 m) where the map's fit had divided 0 by 0 and the rollout
+    raised numpy's LinAlgError."""
+    out = walk("biped_stairs", seed=7, gait_overrides={"brake_drop": 0.06})
+    assert out.summary["status"] in STATUSES
+    assert out.summary["sim_time"] > 8.0
 
 
 def test_the_vlos_after_a_hand_back_are_the_settling_window_and_a_new_push_ends_it():

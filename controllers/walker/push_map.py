@@ -1,42 +1,9 @@
-"""Walking push recovery on a VLO map identified from pushed walks.
+"""Walking push recovery on the VLO map identified from pushed walks (:class:`PushPlanner`).
 
 After a forward push the walk's VLO state leaves the region the linear return map
-(:mod:`controllers.walker.stabiliser`) was identified in: at the first VLO after a 20 N s
-push at mid-stance the state is about (y -7 mm, beta +0.24 rad, E +24 J) off the fixed
-point, and there one degree of touchdown angle moves the next VLO by -4 mm and +0.13 rad
-where the linear map says -1.0 mm and 0.0057 rad. A single affine map fitted over the
-states pushes produce does little better: fitted to 423 pushed strides with random inputs
-(an exploration before ``scripts/walk_push_map.py``) it left 6.4 mm and 0.11 rad of the
-next VLO of held-out pushed walks unexplained (the band a recovery is counted
-in is 1.3 mm and 0.03 rad). The map is that nonlinear, so this module keeps the pushed
-strides themselves and fits the map locally at each state (locally weighted least
-squares, Cleveland & Devlin, J. Am. Stat. Assoc. 83, 1988): :class:`PushMap`.
-
-The map: x_n+1 = f(x_n, u_n), with
-
-* x = (y m, beta rad, E J) at a VLO, as the stabiliser's (sensed: the hip's height over
-  the stance sole, the velocity angle, the template energy);
-* u = (alpha rad, E_goal J, brake m): the coming touchdown angle, the push-off's energy
-  goal and the coming landing's brake (its nut extended at touchdown and taken back
-  under the load: :mod:`controllers.walker.climb`, "The brake"), the third input a push
-  needs (it sheds 4-6 J and moves y by about -7 mm per cm).
-
-At a state x the strides are weighted by exp(-|S^-1 (x_i - x)|^2 / 2 h^2) (S:
-:data:`STATE_SCALE`, h: the map's ``bandwidth``) and an affine map in (x, u) is fitted
-about their weighted mean input: its constant and input Jacobian give the next VLO for
-inputs near the ones the strides there had (:meth:`PushMap.local`).
-
-That response is not affine across the planner's trust region, and the planner works at
-its edge. At the first VLO it plans after a 20 N s push (seeds 0-4, 2 ms either side of
-mid-stance; ``scripts/walk_push_jacobian.py`` re-runs the walk with one input nudged),
-15 J of E_goal raise the next VLO's energy by 7.7 J about the planned input (the
-push-off then works) and by 1.0 J about the strides' mean input, where the fit about
-that mean says 3.6 J (of the 50 strides that weigh there, 4 have inputs within half the
-trust region of the planned ones; their inputs hardly follow the state, R^2 under
-0.4). So with ``about`` an input the fit also weighs the strides by their inputs'
-distance from it (:data:`INPUT_BANDWIDTH`), and the planner makes its plan again on the
-fits about its last plan's inputs (:data:`REFITS` times; each stride's trust region
-stays about its state's mean input).
+(:mod:`controllers.walker.stabiliser`) was identified in, and the map there is strongly
+nonlinear: :mod:`controllers.walker.push_fit` keeps the pushed strides and fits the
+map locally at each state (:class:`~controllers.walker.push_fit.PushMap`).
 
 :class:`PushPlanner` answers a push on that map: from the VLO whose energy first crosses
 the push gate (the controller's, :meth:`WalkController._push_brake`) until the state is
@@ -66,38 +33,29 @@ the strides counted from the push's end, 48 (README, "The biped", for every coun
 The map is a large part of it: maps drawn again by ``scripts/walk_push_map.py`` read 21
 and 24 (17 and 5 without the refits); maps probed about the refitting planner, 9 and 5.
 
-``scripts/walk_push_map.py`` identifies the map (pushed walks with random inputs, then
-walks under this planner with random inputs) into ``models/walk_push_map.json``: 1506
-strides of 240 pushes (10-25 N s); on 185 strides of 30 held-out pushed walks (noise
-seeds 10-19) it predicts the next VLO within 1.4 mm, 0.025 rad and 1.1 J rms at its
-bandwidth of 0.5 (their spread: 3.9 mm, 0.084 rad, 2.9 J), where the linear return map
-misses by 4.1 mm, 0.155 rad and 8.4 J.
-
 Units: m, rad, J.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections import deque
-from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from controllers.walker.stabiliser import STATE
+from controllers.walker.push_fit import (
+    INPUT_SCALE,
+    MIN_SUPPORT,
+    PUSH_MAP_PATH,
+    STATE_SCALE,
+    TRUST,
+    PushMap,
+    stored_push_map,
+)
 from leg_sim.biped_push import RECOVERY_BAND
-from leg_sim.physics import MODELS_DIR
 
-#: The stored push map of the default walking gait.
-PUSH_MAP_PATH = MODELS_DIR / "walk_push_map.json"
-INPUTS = ("alpha", "energy_goal", "brake")
-#: The units (m, rad, J) state distances are measured in, and the inputs' (rad, J, m).
-STATE_SCALE = np.array([0.01, 0.1, 10.0])
-INPUT_SCALE = np.array([0.02, 10.0, 0.02])
 #: The planner's unit of a VLO's miss (m, rad, J): the recovery band's y and beta
 #: (:data:`leg_sim.biped_push.RECOVERY_BAND`) and the energy of its speed, 0.009 m/s at
 #: 1.1 m/s in 80 kg (0.8 J; at 3 J the plan let the energy drift 10 J low while it
@@ -122,9 +80,7 @@ INPUT_COST = 0.1
 #: sd of these, and planning with it was no better, 163 of 168 within 4 against 165.)
 STRIDE_BIAS = np.array([[0.05, 0.02, -1.29], [0.42, 0.08, 2.28], [1.37, 0.84, 1.18]])
 STRIDE_BIAS_WEIGHT = 0.5
-#: How far (rad, J, m) a planned input may stray from the mean input of the strides near
-#: the state, and the inputs' own limits about the nominal ones (the brake from 0).
-TRUST = np.array([0.03, 15.0, 0.03])
+#: The inputs' own limits about the nominal ones (the brake from 0).
 LIMITS_LOW = np.array([-0.12, -40.0, 0.0])
 LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
 #: The state (in units of :data:`STATE_SCALE`: 1.3 mm, 0.03 rad, 1 J, the recovery band
@@ -153,107 +109,9 @@ SETTLE_VLOS = 8
 #: beta means differ by under 0.1 band there); the mean of the eight before a push at
 #: 5 s still wanders by about 0.2 band of beta from the 20 s one (seeds 0, 1, 4).
 REFERENCE_VLOS = 8
-#: The width of the input kernel (units of :data:`TRUST`) of a fit about given inputs
-#: (:meth:`PushMap.local`), and how many times the plan is made again on the fits about
-#: the last plan's inputs (:meth:`PushPlanner.command`).
-INPUT_BANDWIDTH = 0.5
+#: How many times the plan is made again on the fits about the last plan's inputs
+#: (:meth:`PushPlanner.command`).
 REFITS = 2
-#: Tikhonov weight of the local fits (keeps a fit with few strides near it well posed).
-RIDGE = 1e-3
-
-
-@dataclass(frozen=True)
-class PushMap:
-    """The pushed strides (``states``, ``inputs``, ``following``: n x 3 each, module
-    doc's x, u and the next x) and the local fit's ``bandwidth`` (in units of
-    :data:`STATE_SCALE`), about the return map's ``fixed_point`` (y m, beta rad, E J)
-    and ``nominal`` inputs (alpha rad, E_goal J, brake m); ``about``: how measured."""
-
-    states: np.ndarray
-    inputs: np.ndarray
-    following: np.ndarray
-    fixed_point: np.ndarray
-    nominal: np.ndarray
-    bandwidth: float
-    about: dict
-
-    def __post_init__(self) -> None:
-        # The strides in the local fit's units, worked out once.
-        scaled = ((self.states - self.fixed_point) / STATE_SCALE,
-                  (self.inputs - self.nominal) / INPUT_SCALE,
-                  (self.following - self.fixed_point) / STATE_SCALE)  # fmt: skip
-        object.__setattr__(self, "_scaled", scaled)
-
-    def state_weights(self, state: np.ndarray) -> np.ndarray:
-        """The strides' kernel weights (n) at ``state`` (y m, beta rad, E J): their state's
-        distance from it in units of :data:`STATE_SCALE` over the ``bandwidth``."""
-        d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
-        return np.exp(-0.5 * np.sum((self._scaled[0] - d) ** 2, axis=1) / self.bandwidth**2)
-
-    def local(self, state: np.ndarray, about: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
-        """The map fitted at ``state`` (y m, beta rad, E J): (the next VLO's state at the
-        strides' weighted mean input, the state Jacobian (3 x 3), the input Jacobian
-        (3 x 3), that mean input), in the map's units (m, rad, J; rad, J, m). With
-        ``about`` (rad, J, m) the strides are weighted by their inputs' distance from it
-        too (:data:`INPUT_BANDWIDTH`): the fit then holds near those inputs."""
-        x, u, nxt = self._scaled
-        d = (np.asarray(state, float) - self.fixed_point) / STATE_SCALE
-        w = self.state_weights(state)
-        if about is not None:
-            du = (self.inputs - np.asarray(about, float)) / (INPUT_BANDWIDTH * TRUST)
-            w = w * np.exp(-0.5 * np.sum(du**2, axis=1))
-        ubar = (w @ u) / w.sum()
-        root = np.sqrt(w)[:, None]
-        design = np.hstack([x - d, u - ubar, np.ones((len(w), 1))]) * root
-        coef = np.linalg.solve(design.T @ design + RIDGE * np.eye(7), design.T @ (nxt * root))
-        following = self.fixed_point + coef[6] * STATE_SCALE
-        state_jacobian = (coef[:3].T * STATE_SCALE[:, None]) / STATE_SCALE[None, :]
-        input_jacobian = (coef[3:6].T * STATE_SCALE[:, None]) / INPUT_SCALE[None, :]
-        return following, state_jacobian, input_jacobian, self.nominal + ubar * INPUT_SCALE
-
-    def next_vlo(self, state: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        """The next VLO's (y m, beta rad, E J) from ``state`` under ``inputs`` (the fit
-        about those inputs, :meth:`local`)."""
-        following, _, jacobian, ubar = self.local(state, about=inputs)
-        return following + jacobian @ (np.asarray(inputs, float) - ubar)
-
-    def to_json(self) -> dict:
-        """The map as plain JSON values."""
-        return {
-            "state": list(STATE),
-            "inputs": list(INPUTS),
-            "fixed_point": self.fixed_point.tolist(),
-            "nominal": self.nominal.tolist(),
-            "bandwidth": self.bandwidth,
-            "about": self.about,
-            "strides": np.hstack([self.states, self.inputs, self.following]).tolist(),
-        }
-
-    @classmethod
-    def from_json(cls, data: dict) -> PushMap:
-        """The map of :meth:`to_json`'s values."""
-        if tuple(data["state"]) != STATE or tuple(data["inputs"]) != INPUTS:
-            raise ValueError(f"a push map's state must be {STATE} and its inputs {INPUTS}.")
-        rows = np.array(data["strides"], dtype=float).reshape(-1, 9)
-        return cls(
-            states=rows[:, :3],
-            inputs=rows[:, 3:6],
-            following=rows[:, 6:],
-            fixed_point=np.array(data["fixed_point"], dtype=float),
-            nominal=np.array(data["nominal"], dtype=float),
-            bandwidth=float(data["bandwidth"]),
-            about=dict(data["about"]),
-        )
-
-
-def load_push_map(path: Path = PUSH_MAP_PATH) -> PushMap:
-    """The stored push map (``models/walk_push_map.json``)."""
-    return PushMap.from_json(json.loads(Path(path).read_text()))
-
-
-@lru_cache(maxsize=4)
-def _stored(path: Path) -> PushMap:
-    return load_push_map(path)
 
 
 def stored_push_planner(fixed_point: np.ndarray, path: Path = PUSH_MAP_PATH):
@@ -261,7 +119,7 @@ def stored_push_planner(fixed_point: np.ndarray, path: Path = PUSH_MAP_PATH):
     ``fixed_point`` (the return map's, within 1e-9 of it); None otherwise."""
     if not Path(path).is_file():
         return None
-    pmap = _stored(Path(path))
+    pmap = stored_push_map(Path(path))
     if not np.allclose(pmap.fixed_point, fixed_point, rtol=0.0, atol=1e-9):
         return None
     return PushPlanner(pmap)
@@ -300,8 +158,11 @@ class PushPlanner:
         :data:`REFERENCE_VLOS` VLOs seen before (:attr:`target`); it goes on until the
         state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs, and
         the :data:`SETTLE_VLOS` VLOs after that hand-back are :attr:`settling`."""
+        known = self.pmap.support(state) >= MIN_SUPPORT
         if self.strides == 0:
             self.settling = not pushed and self._settle_left > 0
+            if pushed and not known:
+                return False  # no map there: the stabiliser and the brake answer alone
             if not pushed:
                 self._recent.append(np.asarray(state, float))
                 self._settle_left = max(self._settle_left - 1, 0)
@@ -315,7 +176,7 @@ class PushPlanner:
             return True
         self.settling = False
         miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
-        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES:
+        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES or not known:
             self.strides = 0
             self._settle_left = SETTLE_VLOS
             return False
@@ -340,6 +201,9 @@ class PushPlanner:
 
         first = fit(state, now)
         ahead = first[0] + first[2] @ (self._one_step(first) * INPUT_SCALE)
+        if self.pmap.support(ahead) < MIN_SUPPORT:
+            # The map does not reach the next VLO: plan the coming stride alone.
+            return first[3] + self._one_step(first) * INPUT_SCALE
         second = fit(ahead, after)
         plan = self._two_step(first, second, ahead, first[3], second[3])
         centre = first[3]
@@ -347,6 +211,8 @@ class PushPlanner:
             u0, u1 = first[3] + plan[:3] * INPUT_SCALE, second[3] + plan[3:] * INPUT_SCALE
             near0 = fit(state, now, u0)
             ahead = near0[0] + near0[2] @ (u0 - near0[3])
+            if self.pmap.support(ahead) < MIN_SUPPORT:
+                break
             second = fit(ahead, after)
             near1 = fit(ahead, after, u1)
             plan = self._two_step(near0, near1, ahead, centre, second[3])
