@@ -5,7 +5,8 @@ generally it changes gait on a schedule (``controllers.walker.gait_change``).
 (walking's VLO errors over the walking VLOs, running's apex errors over the apexes)
 plus ``switches`` (list of [time s, gait]: when each change was made), ``gait_changes``
 (the same as a list of {``time`` s, ``from``, ``to``}), ``final_gait`` (the gait in force
-at the end), ``schedule`` (the changes asked for) and ``start`` (the first gait).
+at the end), ``schedule`` (the changes asked for), ``start`` (the first gait) and
+``estimator`` (whether the controllers saw the state estimator's torso state).
 Starting in walk, the run starts at a walking VLO as ``leg-sim walk`` does; starting in
 run, in flight at the running apex as ``leg-sim walk --gait run`` does. SI units.
 
