@@ -205,8 +205,8 @@ def test_the_hoppers_imu_stays_in_world_axes_with_the_same_operations():
 def test_walk_run_walk_on_the_estimate_without_a_fall_and_the_estimate_tracks_it(tmp_path):
     """The gait changes through the estimator (seed 0): walk, run from 2 s (launched at
     3.15 s), walk again from 8 s, no fall; double support in the last walk, flight in
-    the run; the estimate within the run's bounds (measured over seeds 0-7: x 2.9 cm,
-    z 1.9 mm, vx 4.6 cm/s, vz 1.2 cm/s, pitch 2.4 mrad)."""
+    the run; the estimate within the run's bounds (measured over seeds 0-7: x 3.1 cm,
+    z 1.9 mm, vx 4.3 cm/s, vz 1.2 cm/s, pitch 2.7 mrad)."""
     from leg_sim.commands.walk_change import change_gaits, phase_fractions
 
     log = tmp_path / "wrw.csv"

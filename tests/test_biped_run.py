@@ -147,3 +147,21 @@ def test_a_pushed_run_holds_its_apex_height_while_the_brake_sheds_the_energy(
     assert after[3].energy - ctl.target_energy < 15.0
     reference = sum(before) / len(before)
     assert max(abs(a.height - reference) for a in after) < 0.02
+
+
+def test_at_2_5_m_s_the_run_is_steady_and_a_push_is_recovered_within_4_strides():
+    """At 2.5 m/s the run's apex is 1.025 m (the apex blends from the slow run's 1.05 m
+    at 2 m/s to the default 1.0 m at 3 m/s: run_params.APEX_BLEND_SPEEDS): the unpushed
+    run's apexes stay within 1 cm and 0.05 m/s rms of the target (measured 2.3 mm and
+    0.014 m/s, seeds 0-3; at the 1.0 m apex 21 mm and 0.107 m/s), and a 20 N s push at
+    mid-stance on seed 1 is back within 4 strides (measured 2, seeds 0-7; at 1.0 m 5)."""
+    plain = run_biped(None, speed=2.5, seed=1, max_time=RUN_TIME)
+    assert plain.controller.gait.apex_height == pytest.approx(1.025)
+    dy, dv = plain.summary["apex_error_rms"]
+    assert dy < 0.01 and dv < 0.05
+    down, up = _stance_after(plain.result, PUSH_AFTER)
+    push = TorsoPush(20.0, 0.5 * (down + up))
+    run = run_biped(None, speed=2.5, seed=1, max_time=push.time + AFTER_PUSH, push=push)
+    assert run.summary["status"] == "timeout", run.summary["message"]
+    strides = run.summary["push"]["recovery_strides"]
+    assert strides is not None and strides <= 4

@@ -2,9 +2,10 @@
 asked time the running controller hands the legs to the walking one, which takes over
 with the running energy; the stance leg's screw gives way to the body's rise (a damper)
 until the energy is shed, and the walking deadbeat steers harder until the walk has
-settled. Its last running landing is the running deadbeat's. From 2.5 m/s asked at 3, 4
-or 5 s, 4, 4 and 3 of 4 seeds (0-3) walk on to the end (14 s), from 3 m/s 4 of 4 at each
-(:mod:`controllers.walker.gait_change`)."""
+settled. Its last running landing is the running deadbeat's. From 2.5 or 3 m/s asked at
+3, 4 or 5 s, 16 of 16 seeds (0-15) walk on to the end (14 s) at each
+(:mod:`controllers.walker.gait_change`; from 2.5 m/s 15, 16 and 14 of 16 before the run's
+apex blended to 1.025 m there)."""
 
 from __future__ import annotations
 
@@ -67,7 +68,7 @@ def test_running_before_the_switch(run_then_walk):
 def test_the_walk_takes_over_and_starts_shedding_the_running_energy(run_then_walk):
     """The walking planner's first VLO carries the running energy (over 1000 J in the
     walker template's terms, against the walking 818 J); the screw giving way to the
-    body's rise sheds some of it by the next (measured 1038 J, then 1017 J)."""
+    body's rise sheds some of it by the next (measured 1063 J, then 957 J)."""
     ctl = run_then_walk.controller
     records = ctl.planner.records
     assert len(records) >= 2
@@ -78,10 +79,10 @@ def test_the_walk_takes_over_and_starts_shedding_the_running_energy(run_then_wal
 def test_after_the_run_the_biped_walks_on_without_a_fall(run_then_walk, more_run_walks):
     """6 s past the switch the biped is still walking (seeds 0-1 from 2.5 m/s, seed 0
     from 3 m/s): the running energy is shed to within 20 J of the walking energy within
-    8 VLOs (measured 6 from 2.5 m/s, 7 from 3 m/s) and stays there, and the last 2 s are
+    8 VLOs (measured 5 from 2.5 m/s, 7 from 3 m/s) and stays there, and the last 2 s are
     a walk, if not yet a settled one: double support over 0.2 of the stance time
-    (measured 0.33-0.36), flight under 0.15 of the time (0, while beta still swings up to
-    +-0.3-0.4 rad at the VLOs on seed 0-1 from 2.5 m/s)."""
+    (measured 0.32-0.37), flight under 0.15 of the time (0, while beta still swings up to
+    +-0.3-0.4 rad at the VLOs on seeds 0-1 from 2.5 m/s)."""
     for run in [run_then_walk, *more_run_walks]:
         s, ctl = run.summary, run.controller
         assert s["status"] == "timeout", s["message"]

@@ -57,6 +57,12 @@ gaits meet, through the energy level and the touchdown policy.
   the 3 m/s one: see :mod:`controllers.walker.run_params`), and the launch, 1.5 m/s at
   best, fell 2-3 s after it.
 
+Those numbers were measured with the run's apex at 1.0 m from 2.5 m/s on. Since the apex
+blends to 1.025 m at 2.5 m/s (:data:`~controllers.walker.run_params.APEX_BLEND_SPEEDS`;
+the run at its asked speed starts with that speed's apex, the ramp after a launch blends
+from ``run_gait``), over seeds 0-15 run to walk from 2.5 m/s asked at 3, 4 or 5 s walks
+on in 48 of 48, and walk, run, walk back at 7 s in 30 of 32 (README, "Gait changes").
+
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
 running one the run gait's), so a leg in the air at a switch is not thrown to another
 path. Units: s, J, rad, m/s.
@@ -111,13 +117,16 @@ class GaitChangeController(RunController):
         schedule: tuple[tuple[float, str], ...],
         start: str = "walk",
     ):
-        super().__init__(geometry, run_gait)
+        # The run at its asked speed has that speed's apex and swing; ``run_gait`` stays
+        # the base the ramp after a launch blends from.
+        running = run_gait_for_speed(run_gait, run_gait.run_speed)
+        super().__init__(geometry, running)
         times = [t for t, _ in schedule]
         if any(name not in GAIT_NAMES for _, name in schedule) or start not in GAIT_NAMES:
             raise InputError(f"a gait schedule names gaits among {', '.join(GAIT_NAMES)}.")
         if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise InputError("a gait schedule's times must increase.")
-        self.gaits = {"walk": walk_gait, "run": run_gait}
+        self.gaits = {"walk": walk_gait, "run": running}
         #: Each gait's mid-swing knee fold (rad).
         self._folds = {name: swing_fold(geometry, g) for name, g in self.gaits.items()}
         self.planner = VloPlanner(self.template, walk_gait)

@@ -31,8 +31,9 @@ landed twice in a row). The bias the loop learns is about 180 N on either thrust
 starting there removes the start's transient; with 10 N/J 2.5 m/s still fell on 3 of 4
 seeds, 5-7 N/J runs all of them, and 6 N/J keeps every 3 m/s touchdown clean (seeds
 0-3, 14 s: 31 strides, flight 0.47, no double support, pitch 0.027 rad rms, apex error
-7.7 mm / 0.035 m/s, template miss 11 mm; 2.5 m/s: 20-22 mm / 0.10-0.11 m/s; 3.5 m/s: 3.3
-mm / 0.009 m/s). Cost of transport 0.25-0.27 (0.13-0.16 with the force source: the
+7.7 mm / 0.035 m/s, template miss 11 mm; 2.5 m/s: 20-22 mm / 0.10-0.11 m/s at the 1.0 m
+apex, 2.3 mm / 0.014 m/s at the 1.025 m it now runs at (:data:`APEX_BLEND_SPEEDS`);
+3.5 m/s: 3.3 mm / 0.009 m/s). Cost of transport 0.25-0.27 (0.13-0.16 with the force source: the
 screw's motors are counted now). At 10 N/J a longer ``thrust_ramp`` (0.04-0.1 s) left
 2.5 m/s falls (1-2 of 4 seeds) and a 3 m/s bounce (1 of 4); at 7 N/J, 0.03 s ran as well
 as the 20 ms kept here. ``thrust_max`` is the nut's travel (0.1 m) times k1 less a
@@ -54,8 +55,9 @@ the angle planned again in the descent (:class:`~controllers.walker.running.RunC
 A mid-stance push after 8 s then recovers in 2 strides at 3 and 3.5 m/s (seeds 0-3; 3
 before, seeds 0-1), pushes at 12 phases over a stride (8.20-8.73 s, flight and stance,
 seed 0) in 2-4 (those at 8.20, 8.28 and 8.68 s fell before), backward ones (-20 N s) in
-3; at 2.5 m/s a mid-stance push takes 2, 5, 5 and 7 strides (seeds 0-3): unpushed, its
-apex speed swings 0.107 m/s rms, the recovery band's own size.
+3; at 2.5 m/s a mid-stance push took 2, 5, 5 and 7 strides (seeds 0-3) at the 1.0 m
+apex, whose unpushed apex speed swung 0.107 m/s rms, the recovery band's own size; at
+the 1.025 m apex it takes 2 on seeds 0-7, and the unpushed runs read 0.
 
 Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J, J/N.
 """
@@ -130,16 +132,33 @@ class RunGait(WalkGait):
 #: a rotor touched at 6.9 s (seed 0); (1.07, 0.75) ran at 1.2 and 1.35 m/s (seed 0,
 #: 10 s); (1.03, 0.65) fell at 1.5 m/s; (1.0, 0.6) fell at 1.7 and 2.0 m/s.
 SLOW_RUN = (1.05, 0.70)
-#: The speeds (m/s) between which the gait blends from the slow run to the default run.
+#: The speeds (m/s) between which the swing time blends from the slow run's to the
+#: default run's, and those the apex height blends over. The apex blends on to 3 m/s:
+#: at 2.5 m/s the default 1.0 m left each leg's flight short and the apex wandering
+#: (seeds 0-7, 14 s: 21 mm and 0.107 m/s rms about the target, the unpushed runs' own
+#: swing as wide as a push's recovery band); at 1.02-1.04 m it held 4.1-2.0 mm and
+#: 0.025-0.010 m/s, at 1.01 m 10.7 mm and 0.056 m/s. With 1.03 m at every speed 3.5 m/s
+#: fell (0 of 4), so from 3 m/s on the apex stays the default's. At 2.5 m/s the blend's
+#: 1.025 m costs torso pitch (0.052 rad rms against 0.027) and some cost of transport
+#: (0.29 against 0.26), seeds 0-3.
 BLEND_SPEEDS = (2.0, 2.5)
+APEX_BLEND_SPEEDS = (2.0, 3.0)
+
+
+def _blend(slow: float, own: float, speed: float, speeds: tuple[float, float]) -> float:
+    """``slow`` at ``speeds[0]`` (m/s) and below, ``own`` at ``speeds[1]`` and above
+    (exactly), linear in ``speed`` between."""
+    lo, hi = speeds
+    w = (speed - lo) / (hi - lo)
+    if w >= 1.0:
+        return own
+    return slow + max(w, 0.0) * (own - slow)
 
 
 def run_gait_for_speed(gait: RunGait, speed: float) -> RunGait:
-    """``gait`` asked to run at ``speed`` (m/s): below :data:`BLEND_SPEEDS` with the
-    slow run's apex height and swing time (:data:`SLOW_RUN`), above with ``gait``'s own,
-    linear in the speed between."""
-    lo, hi = BLEND_SPEEDS
-    w = min(max((speed - lo) / (hi - lo), 0.0), 1.0)
-    height = SLOW_RUN[0] + w * (gait.apex_height - SLOW_RUN[0])
-    swing = SLOW_RUN[1] + w * (gait.swing_time - SLOW_RUN[1])
+    """``gait`` asked to run at ``speed`` (m/s): the slow run's apex height and swing
+    time (:data:`SLOW_RUN`) at the low end, ``gait``'s own above
+    :data:`APEX_BLEND_SPEEDS` and :data:`BLEND_SPEEDS`, linear in the speed between."""
+    height = _blend(SLOW_RUN[0], gait.apex_height, speed, APEX_BLEND_SPEEDS)
+    swing = _blend(SLOW_RUN[1], gait.swing_time, speed, BLEND_SPEEDS)
     return replace(gait, run_speed=speed, apex_height=height, swing_time=swing)

@@ -74,7 +74,7 @@ def change_gaits(
     run_gait = replace(RunGait(), run_speed=run_speed, **(run_overrides or {}))
     ctl = GaitChangeController(geometry, walk_gait, run_gait, schedule, start=start)
     if start == "run":
-        flight_start(physics, geometry, run_gait, ctl.alpha)
+        flight_start(physics, geometry, ctl.gaits["run"], ctl.alpha)
     res, driver = biped_rollout(physics, ctl, crs, geometry, speed=run_speed, seed=seed,
                                 max_time=max_time, log_path=log_path, estimator=estimator,
                                 record_estimate=record_estimate, push=None,
@@ -83,7 +83,7 @@ def change_gaits(
     summary = gait_summary(res, physics, initially={"left": walking}, start_downs=int(walking))
     summary["blind"] = bool(blind)
     summary["estimator"] = bool(estimator)
-    errors, prediction = apex_errors(ctl, run_gait)
+    errors, prediction = apex_errors(ctl, ctl.gaits["run"])
     summary.update(
         vlo_error_rms=list(ctl.planner.vlo_error_rms()),
         vlo=len(ctl.planner.records),

@@ -62,7 +62,7 @@ def run_biped(
     :class:`~controllers.walker.run_params.RunGait` fields to change; ``push``: a
     :class:`~leg_sim.biped_push.TorsoPush` (None: no push); ``estimator``,
     ``record_estimate``: the controller behind the state estimator, as there."""
-    from controllers.walker.run_params import RunGait
+    from controllers.walker.run_params import RunGait, run_gait_for_speed
     from controllers.walker.running import RunController
     from leg_sim.biped_physics import biped_scene
     from leg_sim.biped_robot import BipedGeometry
@@ -73,7 +73,7 @@ def run_biped(
     crs = load_course(DEFAULT_COURSE if course is None else course)
     physics = biped_scene(crs)
     geometry = BipedGeometry.of(physics.model.ptr)
-    gait = replace(RunGait(), run_speed=speed, **(gait_overrides or {}))
+    gait = replace(run_gait_for_speed(RunGait(), speed), **(gait_overrides or {}))
     ctl = RunController(geometry, gait)
     flight_start(physics, geometry, gait, ctl.alpha)
     res, driver = biped_rollout(
