@@ -51,7 +51,10 @@ def change_gaits(
     :data:`leg_sim.commands.walk_run.RUN_SPEED_RANGE`), for ``max_time`` (s) over
     ``course`` (as ``leg-sim walk``; ``blind``: no course map for the controllers;
     ``estimator``: the controllers behind the state estimator, ``record_estimate``
-    keeping its history, as :func:`leg_sim.commands.walk.walk`)."""
+    keeping its history, as :func:`leg_sim.commands.walk.walk`; ``run_overrides``:
+    :class:`~controllers.walker.run_params.RunGait` fields of the base run gait, whose
+    apex and swing at a speed blend from them as
+    :func:`~controllers.walker.run_params.run_gait_for_speed` says)."""
     from controllers.walker.gait_change import GaitChangeController
     from controllers.walker.run_params import RunGait
     from leg_sim.biped_physics import biped_scene
