@@ -88,3 +88,23 @@ def test_bad_walk_run_flags_exit_2_with_one_sentence(capsys, argv, flag):
     assert main(["walk", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert flag in err and err.count("\n") == 0 and err.endswith(".")
+
+
+def test_back_from_the_slow_run_the_trailing_swing_ends_on_the_run_s_time(monkeypatch):
+    """Walk again at 6 s, the run still at 1.9 m/s (the slow run, whose swings last 0.7 s):
+    the leg still swinging when the walk takes over lands on the default run's 0.6 s, so
+    the walk's first stance is not held 0.7 s while the damper sheds (seed 1: walks on to
+    12 s with double support; with the 0.7 s kept it fell at 10.7 s; seeds 0-15 back at 5
+    and 6 s: 16 and 16 of 16 walk on, against 11 and 9)."""
+    import controllers.walker.gait_change as gait_change
+
+    def back_at_6():
+        return change_gaits(None, run_speed=2.5, schedule=((RUN_AT, "run"), (6.0, "walk")),
+                            start="walk", seed=1, max_time=END)  # fmt: skip
+
+    capped = back_at_6()
+    assert capped.summary["status"] == "timeout", capped.summary["message"]
+    flight, double = phase_fractions(capped.result, END - 2.0, END)
+    assert flight < 0.05 and double > 0.2, (flight, double)
+    monkeypatch.setattr(gait_change, "TRAILING_SWING_CAP", False)
+    assert back_at_6().summary["status"] == "fell"

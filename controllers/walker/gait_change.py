@@ -61,7 +61,9 @@ Those numbers were measured with the run's apex at 1.0 m from 2.5 m/s on. Since 
 blends to 1.025 m at 2.5 m/s (:data:`~controllers.walker.run_params.APEX_BLEND_SPEEDS`;
 the run at its asked speed starts with that speed's apex, the ramp after a launch blends
 from ``run_gait``), over seeds 0-15 run to walk from 2.5 m/s asked at 3, 4 or 5 s walks
-on in 48 of 48, and walk, run, walk back at 7 s in 30 of 32 (README, "Gait changes").
+on in 48 of 48, and walk, run, walk back at 7 s in 30 of 32; with the trailing swing
+capped (:data:`TRAILING_SWING_CAP`) back at 5, 6 and 7 s in 16, 16 and 32 of 16, 16 and
+32 (README, "Gait changes").
 
 Each swing keeps the timing of the gait it began under (a walking swing is 0.3 s, a
 running one the run gait's), so a leg in the air at a switch is not thrown to another
@@ -102,6 +104,12 @@ SHED_WITHIN = 20.0
 TRANSITION_GAIN = 0.5
 SETTLE_BETA = 0.1
 SETTLE_VLOS = 3
+#: Whether a running swing still in the air when the walk takes over ends on the base run
+#: gait's swing time (0.6 s) where it began under the slow run's longer one. Measured
+#: (flat, seeds 0-15, walk-run-walk back at 5-9 s and run-walk from 2.5 and 3 m/s at 3-5
+#: s): 175 of 176 walk on, against 163 with the 0.7 s kept (back at 5 and 6 s: 16 and 16
+#: of 16, against 11 and 9); capped at 0.5 s instead, 78 of 176.
+TRAILING_SWING_CAP = True
 
 
 class GaitChangeController(RunController):
@@ -147,6 +155,8 @@ class GaitChangeController(RunController):
         #: gait asked for.
         self._ramping = False
         self._run_asked = run_gait
+        #: The longest a running swing may go on once the walk has taken over (s).
+        self._trailing_cap = run_gait.swing_time if TRAILING_SWING_CAP else math.inf
         #: (time s, gait) of each switch made.
         self.switches: list[tuple[float, str]] = []
         if start == "walk":
@@ -271,6 +281,11 @@ class GaitChangeController(RunController):
             for j in (0, 1):
                 self._past_vlo[j] = False
                 self._push_start[j] = math.inf
+                if self._swing_mode[j] == "run" and self.phases[j] != "stance":
+                    # A swing begun under the slow run (0.7 s) would hold the walk's first
+                    # stance that long, its damper shedding ~130 J in it: it ends on the
+                    # default run's time instead (:data:`TRAILING_SWING_CAP`).
+                    self._swing_time[j] = min(self._swing_time[j], self._trailing_cap)
             # The running energy is the walk's excess from its first stance on, and the
             # walking deadbeat steers harder until the walk has settled.
             y = float(obs.body_pos[1]) - self._ground(obs)
