@@ -155,8 +155,6 @@ class GaitChangeController(RunController):
         #: gait asked for.
         self._ramping = False
         self._run_asked = run_gait
-        #: The longest a running swing may go on once the walk has taken over (s).
-        self._trailing_cap = run_gait.swing_time if TRAILING_SWING_CAP else math.inf
         #: (time s, gait) of each switch made.
         self.switches: list[tuple[float, str]] = []
         if start == "walk":
@@ -281,11 +279,16 @@ class GaitChangeController(RunController):
             for j in (0, 1):
                 self._past_vlo[j] = False
                 self._push_start[j] = math.inf
-                if self._swing_mode[j] == "run" and self.phases[j] != "stance":
+                if (
+                    TRAILING_SWING_CAP
+                    and self._swing_mode[j] == "run"
+                    and self.phases[j] != "stance"
+                ):
                     # A swing begun under the slow run (0.7 s) would hold the walk's first
                     # stance that long, its damper shedding ~130 J in it: it ends on the
-                    # default run's time instead (:data:`TRAILING_SWING_CAP`).
-                    self._swing_time[j] = min(self._swing_time[j], self._trailing_cap)
+                    # base run gait's time instead.
+                    cap = self._run_asked.swing_time
+                    self._swing_time[j] = min(self._swing_time[j], cap)
             # The running energy is the walk's excess from its first stance on, and the
             # walking deadbeat steers harder until the walk has settled.
             y = float(obs.body_pos[1]) - self._ground(obs)

@@ -158,10 +158,9 @@ class PushPlanner:
         :data:`REFERENCE_VLOS` VLOs seen before (:attr:`target`); it goes on until the
         state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs, and
         the :data:`SETTLE_VLOS` VLOs after that hand-back are :attr:`settling`."""
-        known = self.pmap.support(state) >= MIN_SUPPORT
         if self.strides == 0:
             self.settling = not pushed and self._settle_left > 0
-            if pushed and not known:
+            if pushed and not self._known(state):
                 return False  # no map there: the stabiliser and the brake answer alone
             if not pushed:
                 self._recent.append(np.asarray(state, float))
@@ -176,7 +175,7 @@ class PushPlanner:
             return True
         self.settling = False
         miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
-        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES or not known:
+        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES or not self._known(state):
             self.strides = 0
             self._settle_left = SETTLE_VLOS
             return False
@@ -200,10 +199,11 @@ class PushPlanner:
             return (following + bias, *rest)
 
         first = fit(state, now)
-        ahead = first[0] + first[2] @ (self._one_step(first) * INPUT_SCALE)
-        if self.pmap.support(ahead) < MIN_SUPPORT:
+        step = self._one_step(first) * INPUT_SCALE
+        ahead = first[0] + first[2] @ step
+        if not self._known(ahead):
             # The map does not reach the next VLO: plan the coming stride alone.
-            return first[3] + self._one_step(first) * INPUT_SCALE
+            return first[3] + step
         second = fit(ahead, after)
         plan = self._two_step(first, second, ahead, first[3], second[3])
         centre = first[3]
@@ -211,12 +211,16 @@ class PushPlanner:
             u0, u1 = first[3] + plan[:3] * INPUT_SCALE, second[3] + plan[3:] * INPUT_SCALE
             near0 = fit(state, now, u0)
             ahead = near0[0] + near0[2] @ (u0 - near0[3])
-            if self.pmap.support(ahead) < MIN_SUPPORT:
+            if not self._known(ahead):
                 break
             second = fit(ahead, after)
             near1 = fit(ahead, after, u1)
             plan = self._two_step(near0, near1, ahead, centre, second[3])
         return centre + plan[:3] * INPUT_SCALE
+
+    def _known(self, state: np.ndarray) -> bool:
+        """Whether the map has strides enough near ``state`` to fit on (:data:`MIN_SUPPORT`)."""
+        return self.pmap.support(state) >= MIN_SUPPORT
 
     def _bias(self, stride: int) -> np.ndarray:
         """What (m, rad, J) the planner adds to the map's prediction of the stride from
