@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from controllers.walker import push_map
 from controllers.walker.push_fit import MIN_SUPPORT, TRUST, PushMap, load_push_map
 from controllers.walker.push_map import (
     LIMITS_HIGH,
@@ -358,6 +359,27 @@ def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back()
     assert settled.summary["status"] == lazy.summary["status"] == "timeout"
     assert settled.summary["push"]["recovery_strides"] <= 4
     assert lazy.summary["push"]["recovery_strides"] > 4
+
+
+@pytest.mark.parametrize(("seed", "when", "old_hand_back", "then"), [
+    (9, 5.0475, (0.13, 0.3, 0.2), 6),  # handed back at 1.2 mm high: the LQR drifts up
+    (35, 5.0485, (0.10, 0.3, 0.1), 6),  # planned on for the energy's last joule
+])  # fmt: skip
+def test_the_hand_back_leaves_the_lqr_a_height_it_holds_and_the_energy_it_holds(
+    monkeypatch, seed, when, old_hand_back, then
+):
+    """20 N s pushes (seed 9 4 ms before its mid-stance VLO, seed 35 at it) that the
+    earlier hand-back (1.3 mm, 0.03 rad, 1 J) left past 4 strides (6 and 5) are back
+    within 4 with :data:`HANDBACK`'s 1.0 mm and 2 J (measured 4 and 3). Each needs its
+    own half: with the height's 1.3 mm back seed 9 takes 6, with the energy's 1 J back
+    seed 35 takes 6 (measured)."""
+    push = TorsoPush(20.0, when)
+    now = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    monkeypatch.setattr(push_map, "HANDBACK", np.array(old_hand_back))
+    before = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    assert now.summary["status"] == before.summary["status"] == "timeout"
+    assert now.summary["push"]["recovery_strides"] <= 4
+    assert before.summary["push"]["recovery_strides"] == then
 
 
 def test_the_push_planner_steers_to_the_gait_the_walk_had_before_the_push():

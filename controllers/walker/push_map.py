@@ -83,16 +83,24 @@ STRIDE_BIAS_WEIGHT = 0.5
 #: The inputs' own limits about the nominal ones (the brake from 0).
 LIMITS_LOW = np.array([-0.12, -40.0, 0.0])
 LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
-#: The state (in units of :data:`STATE_SCALE`: 1.3 mm, 0.03 rad, 1 J, the recovery band
-#: and the energy of its speed) within which, about :attr:`PushPlanner.target`, the
-#: planner hands the walk back to the return map's LQR, and the most VLOs it plans
-#: after a push (planning on to the last of those, 30 pushes of 20 N s took 4-12
-#: strides against 2-6: the map is poorer near the gait than the LQR; handing back only
-#: where the map also predicts the LQR's next VLO within this changed none of the 60
-#: counts of ``scripts/walk_push_recovery.py --push-shifts -4 -2 0 2 4``). Handing
-#: back at 3 mm, 0.06 rad and 3 J left the LQR a height drift of about 2 mm for 3
-#: strides (its height gain is weak).
-HANDBACK = np.array([0.13, 0.3, 0.1])
+#: The state (in units of :data:`STATE_SCALE`: 1.0 mm, 0.03 rad, 2 J) within which, about
+#: :attr:`PushPlanner.target`, the planner hands the walk back to the return map's LQR,
+#: and the most VLOs it plans after a push (planning on to the last of those, 30 pushes
+#: of 20 N s took 4-12 strides against 2-6: the map is poorer near the gait than the
+#: LQR; handing back only where the map also predicts the LQR's next VLO within this
+#: changed none of the 60 counts of ``scripts/walk_push_recovery.py --push-shifts -4 -2 0
+#: 2 4``). Handing back at 3 mm, 0.06 rad and 3 J left the LQR a height drift of about 2
+#: mm for 3 strides (its height gain is weak). The height's 1.0 mm is under the recovery
+#: band's 1.3: handed back at 0.8-1.0 band of height (and beta 0.5-0.9 band low), the
+#: LQR's next VLO stood a band higher still and took 3-4 strides to return (seeds 9, 46,
+#: 47, 65 at 4 ms before mid-stance: 6 strides). The energy's 2 J is over the band's
+#: (0.8 J of speed): the LQR holds the energy through the thrust's goal, and at 1 J the
+#: planner kept planning strides already within the band of height and beta for the
+#: energy's last joule, where its map missed the next VLO's height by a band (seeds 35
+#: and 20: 1.11 and 1.03 bands low). Each alone changed little (1.0 mm at 1 J: 165 of
+#: 168 as before); together 20 N s pushes on seeds 144-215, never used to choose them,
+#: read 359 of 360 within 4 strides at 5 push times, against 341 (README, "The biped").
+HANDBACK = np.array([0.10, 0.3, 0.2])
 MAX_STRIDES = 8
 #: The VLOs after the hand-back's (that one is within the band, and planned with the
 #: walk's own gain) that the stabiliser plans with its settling gain
