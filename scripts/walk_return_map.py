@@ -7,7 +7,7 @@ state. The strides come from ``--walks`` flat walks (noise seeds 0, 1, ...) of
 ``--max-time`` s whose every stride's inputs are drawn uniformly within
 ``--alpha-spread`` rad and ``--energy-spread`` J of the nominal ones (small enough for
 the map to stay linear: at 0.03 rad and 8 J a linear fit leaves 0.06 rad of beta
-unexplained, at 0.01 rad and 2 J 0.008). The first :data:`SKIP_START` VLOs of each
+unexplained, at 0.01 rad and 2 J 0.008). The first :data:`START_VLOS` VLOs of each
 walk (the start's transient) are left out. The draws are seeded, so the same command
 writes the same file. Run ``python scripts/walk_return_map.py`` (about a minute).
 """
@@ -23,6 +23,7 @@ from controllers.walker.stabiliser import (
     INPUT_COST,
     INPUT_SCALE,
     RETURN_MAP_PATH,
+    START_VLOS,
     STATE_SCALE,
     InputProbe,
     Stabiliser,
@@ -31,8 +32,6 @@ from controllers.walker.stabiliser import (
 from leg_sim.commands.walk import walk
 from leg_sim.fileio import write_json
 
-#: VLOs at a walk's start left out of the fit (the start's own transient).
-SKIP_START = 6
 #: The seed of walk ``i``'s input draws: DRAW_SEED + i.
 DRAW_SEED = 7919
 
@@ -48,7 +47,7 @@ def logged_strides(seed: int, spread: np.ndarray, max_time: float):
         return ctl
 
     run = walk(None, seed=seed, max_time=max_time, wrap=wrap)
-    recs = run.controller.planner.records[SKIP_START:]
+    recs = run.controller.planner.records[START_VLOS:]
     x = np.array([(r.y, r.beta, r.energy) for r in recs])
     u = np.array([(r.alpha, r.energy_goal) for r in recs])
     return x[:-1], u[:-1], x[1:], run.summary["status"], nominal["u0"]
@@ -60,7 +59,7 @@ def identify(walks: int, max_time: float, spread: np.ndarray):
     x, u, nxt = (np.vstack([r[i] for r in rows]) for i in range(3))
     about = {"course": "flat", "walks": walks, "walk_time_s": max_time,
              "spread_alpha_rad": float(spread[0]), "spread_energy_j": float(spread[1]),
-             "skipped_start_vlos": SKIP_START, "strides": int(len(x)),
+             "skipped_start_vlos": START_VLOS, "strides": int(len(x)),
              "falls": sum(r[3] == "fell" for r in rows),
              "script": "scripts/walk_return_map.py"}  # fmt: skip
     rmap = fit_return_map(x, u, nxt, rows[0][4], about)

@@ -16,6 +16,7 @@ from controllers.walker import push_map
 from controllers.walker.push_fit import MIN_SUPPORT, TRUST, PushMap, load_push_map
 from controllers.walker.push_map import (
     LIMITS_HIGH,
+    MIN_REFERENCE_VLOS,
     MISS_SCALE,
     REFERENCE_VLOS,
     REFITS,
@@ -25,6 +26,7 @@ from controllers.walker.push_map import (
 )
 from controllers.walker.stabiliser import (
     SETTLE_INPUT_COST,
+    START_VLOS,
     InputProbe,
     Stabiliser,
     load_return_map,
@@ -361,47 +363,100 @@ def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back()
     assert lazy.summary["push"]["recovery_strides"] > 4
 
 
-@pytest.mark.parametrize(("seed", "when", "old_hand_back", "then"), [
-    (9, 5.0475, (0.13, 0.3, 0.2), 6),  # handed back at 1.2 mm high: the LQR drifts up
-    (35, 5.0485, (0.10, 0.3, 0.1), 6),  # planned on for the energy's last joule
-])  # fmt: skip
-def test_the_hand_back_leaves_the_lqr_a_height_it_holds_and_the_energy_it_holds(
-    monkeypatch, seed, when, old_hand_back, then
-):
-    """20 N s pushes (seed 9 4 ms before its mid-stance VLO, seed 35 at it) that the
-    earlier hand-back (1.3 mm, 0.03 rad, 1 J) left past 4 strides (6 and 5) are back
-    within 4 with :data:`HANDBACK`'s 1.0 mm and 2 J (measured 4 and 3). Each needs its
-    own half: with the height's 1.3 mm back seed 9 takes 6, with the energy's 1 J back
-    seed 35 takes 6 (measured)."""
+def _recovery_script():
+    """``scripts/walk_push_recovery.py``, which times the pushes these tests repeat."""
+    spec = importlib.util.spec_from_file_location("walk_push_recovery",
+                                                  SCRIPTS / "walk_push_recovery.py")  # fmt: skip
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    return script
+
+
+def test_the_hand_back_leaves_the_lqr_a_height_it_holds(monkeypatch):
+    """A 20 N s push 4 ms before seed 193's mid-stance VLO nearest 5 s is back within 4
+    strides with :data:`HANDBACK`'s 1.0 mm of height (measured 3); handed back at the
+    earlier 1.3 mm, within the band's height, the LQR lets the height climb out of the
+    band again and it takes 6 (measured; at 1 J in place of 2 J too)."""
+    when = _recovery_script().mid_stance_time(None, 193) - 0.004
     push = TorsoPush(20.0, when)
-    now = walk(None, seed=seed, max_time=when + 12.0, push=push)
-    monkeypatch.setattr(push_map, "HANDBACK", np.array(old_hand_back))
-    before = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    now = walk(None, seed=193, max_time=when + 12.0, push=push)
+    monkeypatch.setattr(push_map, "HANDBACK", push_map.HANDBACK * [1.3, 1.0, 1.0])
+    before = walk(None, seed=193, max_time=when + 12.0, push=push)
     assert now.summary["status"] == before.summary["status"] == "timeout"
     assert now.summary["push"]["recovery_strides"] <= 4
-    assert before.summary["push"]["recovery_strides"] == then
+    assert before.summary["push"]["recovery_strides"] == 6
 
 
 def test_the_push_planner_steers_to_the_gait_the_walk_had_before_the_push():
     """The planner aims at the mean of the last :data:`REFERENCE_VLOS` VLOs it was shown
-    before the push (the map's fixed point where it saw fewer) and hands back near that:
-    a state within the band of the fixed point but not of that mean is planned on."""
+    before the push, past the walk's first :data:`START_VLOS` (the map's fixed point
+    where it saw fewer than :data:`MIN_REFERENCE_VLOS` past them) and hands back near
+    that: a state within the band of the fixed point but not of that mean is planned
+    on. A push before that many more were seen keeps the last push's target."""
     pmap = load_push_map()
     fixed = pmap.fixed_point
     pushed = fixed + [-0.008, 0.24, 24.0]
+    start = fixed + [-0.006, 0.03, -2.0]  # the walk's start: 5 bands low, as from rest
     short = PushPlanner(pmap)
-    for _ in range(REFERENCE_VLOS - 1):
-        assert not short.engage(False, fixed + [0.002, 0.0, 0.0])
+    for k in range(START_VLOS + MIN_REFERENCE_VLOS - 1):
+        assert not short.engage(False, start if k < START_VLOS else fixed + [0.002, 0.0, 0.0])
     assert short.engage(True, pushed) and np.array_equal(short.target, fixed)
     walked = fixed + [0.001 * np.array([2.0, 20.0, 2000.0]) * (1 + k % 2)
                       for k in range(REFERENCE_VLOS + 3)]  # fmt: skip
     planner = PushPlanner(pmap)
-    for state in walked:
+    for state in [start] * START_VLOS + list(walked):
         assert not planner.engage(False, state)
     assert planner.engage(True, pushed)
-    assert np.allclose(planner.target, np.mean(walked[-REFERENCE_VLOS:], axis=0))
+    first = np.mean(walked[-REFERENCE_VLOS:], axis=0)
+    assert np.allclose(planner.target, first)
     assert planner.engage(False, fixed)  # 3 mm, 0.03 rad and 3 J below the walk's gait
     assert not planner.engage(False, planner.target) and planner.strides == 0
+    for _ in range(MIN_REFERENCE_VLOS - 1):
+        planner.engage(False, fixed)
+    assert planner.engage(True, pushed) and np.array_equal(planner.target, first)
+    for _ in range(MIN_REFERENCE_VLOS + 1):
+        planner.engage(False, planner.target)  # handed back, then walked at the gait
+    planner.engage(False, fixed)
+    assert planner.strides == 0
+    assert planner.engage(True, pushed)
+    assert np.allclose(planner.target, np.mean([first] * MIN_REFERENCE_VLOS + [fixed], axis=0))
+
+
+def test_the_push_planners_reference_is_the_gait_the_walk_settles_at_not_its_start():
+    """The VLOs of noise seed 0's unpushed walk before 5 s (the push time of
+    ``scripts/walk_push_recovery.py``), shown to a fresh planner: the target it would
+    steer a push to stands within 0.25 band of y and beta of the mean the walk settles
+    at over 8-17 s (measured 0.08 and 0.04 band), where the mean of the 8 VLOs before
+    5 s, the walk's start among them, stands a band of height low (measured 0.97)."""
+    run = walk(None, seed=0, max_time=17.0)
+    t = np.array([r.time for r in run.controller.planner.records])
+    states = _vlo_rows(run)[:, :3]
+    settled = states[(t > 8.0) & (t < 17.0)].mean(axis=0)
+    before = states[t < 5.0]
+    planner = PushPlanner(load_push_map())
+    for state in before:
+        planner.engage(False, state)
+    planner.engage(True, planner.pmap.fixed_point + [-0.008, 0.24, 24.0])
+    band = np.array(RECOVERY_BAND[:2])
+    assert np.all(np.abs(planner.target[:2] - settled[:2]) < 0.25 * band)
+    assert (settled[0] - before[-REFERENCE_VLOS:].mean(axis=0)[0]) / band[0] > 0.8
+
+
+@pytest.mark.parametrize(("seed", "shift"), [(99, 0.0), (156, -0.004)])
+def test_a_push_at_5_s_is_answered_toward_the_gait_not_the_walks_start(monkeypatch, seed, shift):
+    """20 N s pushes as ``scripts/walk_push_recovery.py`` times them (seed 99 at its
+    mid-stance VLO nearest 5 s, seed 156 4 ms before it) that took 6 strides while the
+    planner's reference counted the walk's start are back within 4 (measured 3 and 4);
+    with the start counted again they take 6 (measured)."""
+    when = _recovery_script().mid_stance_time(None, seed) + shift
+    push = TorsoPush(20.0, when)
+    now = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    monkeypatch.setattr(push_map, "START_VLOS", 0)
+    monkeypatch.setattr(push_map, "MIN_REFERENCE_VLOS", REFERENCE_VLOS)
+    before = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    assert now.summary["status"] == before.summary["status"] == "timeout"
+    assert now.summary["push"]["recovery_strides"] <= 4
+    assert before.summary["push"]["recovery_strides"] == 6
 
 
 def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map():
@@ -420,13 +475,13 @@ def test_the_push_map_predicts_a_held_out_pushed_walk_better_than_the_return_map
 def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
     """``scripts/walk_push_recovery.py``'s pushes (from the mid-stance VLO nearest 5 s:
     5.053 s on seed 0, 5.055 s on seed 2; 12 s of walking after): 20 N s back within
-    the band after at most 4 strides, the issue's target, and 10 N s after at most 2
-    (measured 3 and 3, 1 and 1; all six seeds of the script: 2-3 and 1, and with the
-    push 4 or 2 ms earlier or later 2-7 and 1-4; without the planner's stride bias
-    20 N s took 3 and 4, without its refits 10 N s 1-4; 11-12 and 7-8 with the LQR and
-    the brake alone)."""
+    the band after at most 4 strides, the issue's target, and 10 N s after at most 3
+    (measured 3 and 3, 3 and 1; all six seeds of the script: 3 and 1-3, and with the
+    push 4 or 2 ms earlier or later 3-4 and 1-3; 11-12 and 7-8 with the LQR and the
+    brake alone). While the planner's reference counted the walk's start, 10 N s read 1
+    on every seed at 5 s, but 1-5 (mean 2.6) on 168 pushes at 8 s, where it did not."""
     for seed, when in ((0, 5.053), (2, 5.055)):
-        for impulse, most in ((20.0, 4), (10.0, 2)):
+        for impulse, most in ((20.0, 4), (10.0, 3)):
             push = TorsoPush(impulse, when)
             run = walk(None, seed=seed, max_time=when + 12.0, push=push)
             assert run.summary["status"] == "timeout"

@@ -54,6 +54,7 @@ from controllers.walker.push_fit import (
     PushMap,
     stored_push_map,
 )
+from controllers.walker.stabiliser import START_VLOS
 from leg_sim.biped_push import RECOVERY_BAND
 
 #: The planner's unit of a VLO's miss (m, rad, J): the recovery band's y and beta
@@ -77,7 +78,10 @@ INPUT_COST = 0.1
 #: an iterative learning update would, since the correction moves the path it was measured
 #: on (README, "The biped", for the counts). A re-identified map needs it measured again.
 #: (Measured again on pushed walks that are the unpushed ones until the push: within 0.7
-#: sd of these, and planning with it was no better, 163 of 168 within 4 against 165.)
+#: sd of these, and planning with it was no better, 163 of 168 within 4 against 165.
+#: Measured again with the reference past the walk's start, :data:`REFERENCE_VLOS`:
+#: 0.29, -0.04, -1.33 / 0.69, 0.25, 2.51 / 1.40, 0.88, 1.01; planning with half of that
+#: read 168 of 168 as these do, in 3.12 strides on average against 3.02, with all of it 157.)
 STRIDE_BIAS = np.array([[0.05, 0.02, -1.29], [0.42, 0.08, 2.28], [1.37, 0.84, 1.18]])
 STRIDE_BIAS_WEIGHT = 0.5
 #: The inputs' own limits about the nominal ones (the brake from 0).
@@ -91,15 +95,13 @@ LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
 #: changed none of the 60 counts of ``scripts/walk_push_recovery.py --push-shifts -4 -2 0
 #: 2 4``). Handing back at 3 mm, 0.06 rad and 3 J left the LQR a height drift of about 2
 #: mm for 3 strides (its height gain is weak). The height's 1.0 mm is under the recovery
-#: band's 1.3: handed back at 0.8-1.0 band of height (and beta 0.5-0.9 band low), the
-#: LQR's next VLO stood a band higher still and took 3-4 strides to return (seeds 9, 46,
-#: 47, 65 at 4 ms before mid-stance: 6 strides). The energy's 2 J is over the band's
-#: (0.8 J of speed): the LQR holds the energy through the thrust's goal, and at 1 J the
-#: planner kept planning strides already within the band of height and beta for the
-#: energy's last joule, where its map missed the next VLO's height by a band (seeds 35
-#: and 20: 1.11 and 1.03 bands low). Each alone changed little (1.0 mm at 1 J: 165 of
-#: 168 as before); together 20 N s pushes on seeds 144-215, never used to choose them,
-#: read 359 of 360 within 4 strides at 5 push times, against 341 (README, "The biped").
+#: band's 1.3: handed back at 1.3 mm, within the band, the LQR let the height climb a
+#: band higher still (seed 193 4 ms before mid-stance: 6 strides, against 3). The
+#: energy's 2 J is over the band's (0.8 J of speed): the LQR holds the energy through the
+#: thrust's goal. Both were chosen while the planner's reference still counted the walk's
+#: start (:data:`REFERENCE_VLOS`), which put its target a band of height low; with the
+#: reference fixed the earlier 1.3 mm and 1 J read 789 of 792 pushes of 20 N s within 4
+#: strides, these 790 (README, "The biped", for the pushes).
 HANDBACK = np.array([0.10, 0.3, 0.2])
 MAX_STRIDES = 8
 #: The VLOs after the hand-back's (that one is within the band, and planned with the
@@ -113,10 +115,17 @@ SETTLE_VLOS = 8
 #: about 0.4 band of y, 0.3 of beta and 0.3 J above that point (noise seeds 0-2, 20 s
 #: each: the same on each seed to 0.05 band, a VLO's own spread 0.1-0.2 band), so a
 #: plan aimed at the fixed point lands that far from where the walk settles, and from
-#: the gait the recovery is counted against. Eight VLOs: four of each leg (their y and
-#: beta means differ by under 0.1 band there); the mean of the eight before a push at
-#: 5 s still wanders by about 0.2 band of beta from the 20 s one (seeds 0, 1, 4).
+#: the gait the recovery is counted against. Up to eight VLOs (four of each leg: their y
+#: and beta means differ by under 0.1 band), none of the walk's start
+#: (:data:`controllers.walker.stabiliser.START_VLOS`): counting those, the eight before a
+#: push at 5 s stood 1.07 band of y low, 0.28 band of beta high and 0.7 J low against
+#: the mean of the walk's VLOs over 8-17 s (noise seeds 0-23, each within 0.12 band of
+#: that mean); without them the five left stand within 0.1 band of it.
 REFERENCE_VLOS = 8
+#: The fewest such VLOs the planner takes the mean of (two of each leg); with fewer seen
+#: since the walk's start or the last push it keeps the target it had (the map's fixed
+#: point before the first push).
+MIN_REFERENCE_VLOS = 4
 #: How many times the plan is made again on the fits about the last plan's inputs
 #: (:meth:`PushPlanner.command`).
 REFITS = 2
@@ -147,11 +156,16 @@ class PushPlanner:
         self.stride_bias = bias_weight * np.asarray(stride_bias, float) * MISS_SCALE
         #: VLOs planned since the push was detected (0: not planning).
         self.strides = 0
-        #: The states (y m, beta rad, E J) of the last VLOs not planned here.
+        #: The states (y m, beta rad, E J) of the last VLOs not planned here, past the
+        #: walk's start.
         self._recent: deque[np.ndarray] = deque(maxlen=REFERENCE_VLOS)
-        #: The state the plan steers to: the mean of the :data:`REFERENCE_VLOS` VLOs
-        #: before the push (the map's fixed point where fewer were seen since the start
-        #: or the last push).
+        #: How many VLOs not planned here were seen (the first :data:`START_VLOS` are
+        #: the walk's start).
+        self._seen = 0
+        #: The state the plan steers to: the mean of the last :data:`REFERENCE_VLOS`
+        #: VLOs past the walk's start before the push (kept from the last push where
+        #: fewer than :data:`MIN_REFERENCE_VLOS` were seen since; the map's fixed point
+        #: before the first).
         self.target = pmap.fixed_point.copy()
         #: Whether the VLO :meth:`engage` was last asked about is one of the
         #: :data:`SETTLE_VLOS` after a hand-back (not planned here: the stabiliser plans
@@ -163,7 +177,8 @@ class PushPlanner:
     def engage(self, pushed: bool, state: np.ndarray) -> bool:
         """Whether this planner plans the VLO at ``state`` (y m, beta rad, E J):
         ``pushed`` (the push gate crossed) starts it, aimed at the mean of the
-        :data:`REFERENCE_VLOS` VLOs seen before (:attr:`target`); it goes on until the
+        :data:`REFERENCE_VLOS` VLOs seen before, past the walk's first
+        :data:`~controllers.walker.stabiliser.START_VLOS` (:attr:`target`); it goes on until the
         state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs, and
         the :data:`SETTLE_VLOS` VLOs after that hand-back are :attr:`settling`."""
         if self.strides == 0:
@@ -171,13 +186,14 @@ class PushPlanner:
             if pushed and not self._known(state):
                 return False  # no map there: the stabiliser and the brake answer alone
             if not pushed:
-                self._recent.append(np.asarray(state, float))
+                self._seen += 1
+                if self._seen > START_VLOS:
+                    self._recent.append(np.asarray(state, float))
                 self._settle_left = max(self._settle_left - 1, 0)
                 return False
             self._settle_left = 0
             self.strides = 1
-            self.target = self.pmap.fixed_point.copy()
-            if len(self._recent) == REFERENCE_VLOS:
+            if len(self._recent) >= MIN_REFERENCE_VLOS:
                 self.target = np.mean(self._recent, axis=0)
             self._recent.clear()
             return True

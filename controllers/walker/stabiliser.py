@@ -83,6 +83,13 @@ SETTLE_INPUT_COST = 30.0
 #: (the sole-relative height of a step onto a bump is no state to steer back) 2 of 10
 #: seeds fell; at 15 mm all 10 finish and a 20 N s push's recovery is one stride longer.
 HEIGHT_MISS_LIMIT = 0.015
+#: The VLOs of a walk's start from rest, before the LQR has it on its gait: on noise
+#: seeds 0-23 the first six VLOs' heights stand up to 5 bands of the recovery band
+#: (:data:`leg_sim.biped_push.RECOVERY_BAND`) from the mean the walk settles at over
+#: 8-17 s (0.6 band low at the sixth), the seventh within 0.1 band. The map's
+#: identification (``scripts/walk_return_map.py``) and the push planner's reference
+#: (:data:`controllers.walker.push_map.REFERENCE_VLOS`) leave them out.
+START_VLOS = 6
 #: How near (J) a gait's energy must be to the stored map's nominal one for the map.
 NOMINAL_ENERGY_MATCH = 0.5
 
