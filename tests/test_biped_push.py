@@ -279,16 +279,16 @@ def test_a_stairs_walk_into_states_no_push_reached_ends_with_a_status():
 
 
 def test_the_vlos_after_a_hand_back_are_the_settling_window_and_a_new_push_ends_it():
-    """The hand-back's own VLO (in the band) keeps the walk's gain; the
-    :data:`SETTLE_VLOS` after it are ``settling``, then none; a push inside the window
-    starts the planner and ends the window."""
+    """The hand-back's own VLO (in the band) and the :data:`SETTLE_VLOS` after it are
+    ``settling``, then none; a push inside the window starts the planner and ends the
+    window."""
     pmap = load_push_map()
     fixed = pmap.fixed_point
     pushed = fixed + [-0.008, 0.24, 24.0]
     planner = PushPlanner(pmap)
     assert not planner.engage(False, fixed) and not planner.settling
     assert planner.engage(True, pushed) and not planner.settling
-    assert not planner.engage(False, fixed) and not planner.settling  # the hand-back
+    assert not planner.engage(False, fixed) and planner.settling  # the hand-back
     window = []
     for _ in range(SETTLE_VLOS + 2):
         assert not planner.engage(False, fixed)
@@ -296,6 +296,7 @@ def test_the_vlos_after_a_hand_back_are_the_settling_window_and_a_new_push_ends_
     assert window == [True] * SETTLE_VLOS + [False, False]
     planner.engage(True, pushed)
     planner.engage(False, fixed)  # handed back again
+    assert planner.settling
     planner.engage(False, fixed)
     assert planner.settling
     assert planner.engage(True, pushed) and not planner.settling
@@ -345,7 +346,7 @@ def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back()
     without its stride bias (which alone brings this push back in 3): it hands back at
     the 5th VLO after the push; with the settling gain the walk is back within the band
     after 4 strides, and with the walk's own gain in its place the height's residue
-    drifts out again and it takes 7 (measured)."""
+    drifts out again and it takes 8 (measured)."""
     push = TorsoPush(20.0, 5.053)
 
     def unbiased(ctl):
@@ -370,6 +371,32 @@ def _recovery_script():
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     return script
+
+
+@pytest.mark.parametrize(("seed", "shift"), [(71, 0.002), (125, 0.0)])
+def test_the_hand_back_vlo_is_planned_with_the_settling_gain(monkeypatch, seed, shift):
+    """20 N s pushes (seed 71 2 ms after its mid-stance VLO nearest 5 s, seed 125 at it)
+    handed back at the 4th VLO within the band: with the settling gain from that VLO on
+    they are back within 4 strides (measured 3 and 3); with the walk's own gain at the
+    hand-back's VLO, as before, its next VLO lands 1.2 bands of beta low and they take 5
+    (measured)."""
+    when = _recovery_script().mid_stance_time(None, seed) + shift
+    push = TorsoPush(20.0, when)
+    now = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    engage = PushPlanner.engage
+
+    def own_gain_at_the_hand_back(planner, pushed, state):
+        planning = planner.strides > 0
+        planned = engage(planner, pushed, state)
+        if planning and not planned:
+            planner.settling = False
+        return planned
+
+    monkeypatch.setattr(PushPlanner, "engage", own_gain_at_the_hand_back)
+    before = walk(None, seed=seed, max_time=when + 12.0, push=push)
+    assert now.summary["status"] == before.summary["status"] == "timeout"
+    assert now.summary["push"]["recovery_strides"] <= 4
+    assert before.summary["push"]["recovery_strides"] == 5
 
 
 def test_the_hand_back_leaves_the_lqr_a_height_it_holds(monkeypatch):

@@ -104,11 +104,14 @@ LIMITS_HIGH = np.array([0.12, 40.0, 0.08])
 #: strides, these 790 (README, "The biped", for the pushes).
 HANDBACK = np.array([0.10, 0.3, 0.2])
 MAX_STRIDES = 8
-#: The VLOs after the hand-back's (that one is within the band, and planned with the
-#: walk's own gain) that the stabiliser plans with its settling gain
-#: (:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`): four of each leg. Held for
-#: the rest of the walk instead, 84 pushes' counts were the same; started at the
-#: hand-back's own VLO, 99 of 120 pushes of 20 N s within 4 against 100 (no stride bias).
+#: The VLOs after the hand-back's that the stabiliser plans with its settling gain
+#: (:data:`controllers.walker.stabiliser.SETTLE_INPUT_COST`), as it plans the hand-back's
+#: own: four of each leg. Held for the rest of the walk instead, 84 pushes' counts were
+#: the same. The hand-back's own VLO was planned with the walk's gain until the planner's
+#: reference left out the walk's start (:data:`REFERENCE_VLOS`; with the start counted,
+#: the settling gain there read 99 of 120 pushes of 20 N s within 4 against 100, and 164
+#: of 168 against 165); with the reference fixed it brings the two pushes of 792 left
+#: past 4 strides back in 3: 792 of 792 (README, "The biped").
 SETTLE_VLOS = 8
 #: The VLOs before a push whose sensed mean the planner steers back to (and measures the
 #: hand-back from) in place of the map's fixed point: the LQR-stabilised walk settles
@@ -167,9 +170,9 @@ class PushPlanner:
         #: fewer than :data:`MIN_REFERENCE_VLOS` were seen since; the map's fixed point
         #: before the first).
         self.target = pmap.fixed_point.copy()
-        #: Whether the VLO :meth:`engage` was last asked about is one of the
-        #: :data:`SETTLE_VLOS` after a hand-back (not planned here: the stabiliser plans
-        #: it with its firmer gain).
+        #: Whether the VLO :meth:`engage` was last asked about is a hand-back's or one of
+        #: the :data:`SETTLE_VLOS` after it (not planned here: the stabiliser plans it
+        #: with its firmer gain).
         self.settling = False
         #: VLOs of that window still to come.
         self._settle_left = 0
@@ -180,7 +183,7 @@ class PushPlanner:
         :data:`REFERENCE_VLOS` VLOs seen before, past the walk's first
         :data:`~controllers.walker.stabiliser.START_VLOS` (:attr:`target`); it goes on until the
         state is within :data:`HANDBACK` of that or after :data:`MAX_STRIDES` VLOs, and
-        the :data:`SETTLE_VLOS` VLOs after that hand-back are :attr:`settling`."""
+        that hand-back's VLO and the :data:`SETTLE_VLOS` after it are :attr:`settling`."""
         if self.strides == 0:
             self.settling = not pushed and self._settle_left > 0
             if pushed and not self._known(state):
@@ -197,9 +200,10 @@ class PushPlanner:
                 self.target = np.mean(self._recent, axis=0)
             self._recent.clear()
             return True
-        self.settling = False
         miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
-        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES or not self._known(state):
+        handed_back = np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES
+        self.settling = bool(handed_back or not self._known(state))
+        if self.settling:
             self.strides = 0
             self._settle_left = SETTLE_VLOS
             return False

@@ -36,7 +36,7 @@ Over 66-76 deg and brakes of 0-10 cm, where that first stride ends with y within
 what keeps a push's recovery past 4 strides.
 After a push :mod:`controllers.walker.push_map` plans in this stabiliser's place, on a map
 identified from pushed walks with the brake as a third input, and hands the walk back
-within the recovery band; for the few VLOs after that hand-back the stabiliser acts
+within the recovery band; from that hand-back's VLO, for a few VLOs, the stabiliser acts
 with a firmer gain (:data:`SETTLE_INPUT_COST`): near the gait the linear map holds, and
 the walk's own gain let the hand-back's residue drift out of the band again.
 
@@ -69,14 +69,14 @@ ENERGY_SPAN = 40.0
 STATE_SCALE = np.array([0.002, 0.02, 2.0])
 INPUT_SCALE = np.array([0.05, 10.0])
 INPUT_COST = 100.0
-#: The input cost of the gain the stabiliser plans with for the
-#: :data:`controllers.walker.push_map.SETTLE_VLOS` VLOs after the push planner hands a
-#: pushed walk back: 30, a firmer hold (closed-loop moduli 0.51 against 0.60). At the
-#: walk's own 100 the hand-back's residue (the speed's 0.5-1 band, then a height that
-#: drifts up by one band over two strides while the torso's pitch rate settles) took 27
-#: of 84 pushes of 20 N s past 4 strides (seeds 0-35 at the mid-stance VLO, seeds 0-11
-#: 2 and 4 ms either side); with 30 or 10 from the VLO after the hand-back, 13 of 84.
-#: (Acting harder from the push itself fell: see the module doc.)
+#: The input cost of the gain the stabiliser plans with at the VLO the push planner hands
+#: a pushed walk back at and the :data:`controllers.walker.push_map.SETTLE_VLOS` after:
+#: 30, a firmer hold (closed-loop moduli 0.51 against 0.60). At the walk's own 100 the
+#: hand-back's residue (the speed's 0.5-1 band, then a height that drifts up by one band
+#: over two strides while the torso's pitch rate settles) took 27 of 84 pushes of 20 N s
+#: past 4 strides (seeds 0-35 at the mid-stance VLO, seeds 0-11 2 and 4 ms either side);
+#: with 30 or 10 from the VLO after the hand-back, 13 of 84. (Acting harder from the push
+#: itself fell: see the module doc.)
 SETTLE_INPUT_COST = 30.0
 #: The most (m) of a VLO height's miss the feedback acts on: on the 2 cm rough course the
 #: height above the stance sole jumps with the ground under it, and acting on all of it
