@@ -126,7 +126,7 @@ def test_the_estimate_tracks_the_true_torso_over_the_walk(estimated_walk):
 def test_a_20_n_s_push_is_walked_off_on_the_estimate_and_the_estimate_follows_it(tmp_path):
     """Through the estimator, a 20 N s push at the mid-stance VLO (seed 3) is back in the
     band within 4 strides (measured 3, on the VLOs the controller estimates: what
-    ``leg-sim walk --estimator --push`` reports; seeds 0-71 all within 4, 18 in 4), and the
+    ``leg-sim walk --estimator --push`` reports; seeds 0-71 all within 4, seed 18 in 4), and the
     estimate follows the pushed torso within the unpushed walk's bounds (measured: x 8
     mm, z 0.4 mm, vx and vz 7 mm/s, pitch 1.2 mrad)."""
     from leg_sim.biped_push import TorsoPush

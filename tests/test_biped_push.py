@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 from controllers.walker import push_map
 from controllers.walker.push_fit import MIN_SUPPORT, TRUST, PushMap, load_push_map
@@ -364,15 +365,6 @@ def test_the_settling_gain_holds_a_pushed_walk_in_the_band_after_the_hand_back()
     assert lazy.summary["push"]["recovery_strides"] > 4
 
 
-def _recovery_script():
-    """``scripts/walk_push_recovery.py``, which times the pushes these tests repeat."""
-    spec = importlib.util.spec_from_file_location("walk_push_recovery",
-                                                  SCRIPTS / "walk_push_recovery.py")  # fmt: skip
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
-    return script
-
-
 @pytest.mark.parametrize(("seed", "shift"), [(71, 0.002), (125, 0.0)])
 def test_the_hand_back_vlo_is_planned_with_the_settling_gain(monkeypatch, seed, shift):
     """20 N s pushes (seed 71 2 ms after its mid-stance VLO nearest 5 s, seed 125 at it)
@@ -380,7 +372,7 @@ def test_the_hand_back_vlo_is_planned_with_the_settling_gain(monkeypatch, seed, 
     they are back within 4 strides (measured 3 and 3); with the walk's own gain at the
     hand-back's VLO, as before, its next VLO lands 1.2 bands of beta low and they take 5
     (measured)."""
-    when = _recovery_script().mid_stance_time(None, seed) + shift
+    when = load_script("walk_push_recovery").mid_stance_time(None, seed) + shift
     push = TorsoPush(20.0, when)
     now = walk(None, seed=seed, max_time=when + 12.0, push=push)
     engage = PushPlanner.engage
@@ -404,7 +396,7 @@ def test_the_hand_back_leaves_the_lqr_a_height_it_holds(monkeypatch):
     strides with :data:`HANDBACK`'s 1.0 mm of height (measured 3); handed back at the
     earlier 1.3 mm, within the band's height, the LQR lets the height climb out of the
     band again and it takes 6 (measured; at 1 J in place of 2 J too)."""
-    when = _recovery_script().mid_stance_time(None, 193) - 0.004
+    when = load_script("walk_push_recovery").mid_stance_time(None, 193) - 0.004
     push = TorsoPush(20.0, when)
     now = walk(None, seed=193, max_time=when + 12.0, push=push)
     monkeypatch.setattr(push_map, "HANDBACK", push_map.HANDBACK * [1.3, 1.0, 1.0])
@@ -475,7 +467,7 @@ def test_a_push_at_5_s_is_answered_toward_the_gait_not_the_walks_start(monkeypat
     mid-stance VLO nearest 5 s, seed 156 4 ms before it) that took 6 strides while the
     planner's reference counted the walk's start are back within 4 (measured 3 and 4);
     with the start counted again they take 6 (measured)."""
-    when = _recovery_script().mid_stance_time(None, seed) + shift
+    when = load_script("walk_push_recovery").mid_stance_time(None, seed) + shift
     push = TorsoPush(20.0, when)
     now = walk(None, seed=seed, max_time=when + 12.0, push=push)
     monkeypatch.setattr(push_map, "START_VLOS", 0)

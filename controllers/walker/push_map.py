@@ -201,10 +201,10 @@ class PushPlanner:
             self._recent.clear()
             return True
         miss = np.abs(np.asarray(state, float) - self.target) / STATE_SCALE
-        handed_back = np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES
-        self.settling = bool(handed_back or not self._known(state))
-        if self.settling:
+        self.settling = False
+        if np.all(miss < HANDBACK) or self.strides >= MAX_STRIDES or not self._known(state):
             self.strides = 0
+            self.settling = True  # the hand-back's VLO is the settling window's first
             self._settle_left = SETTLE_VLOS
             return False
         self.strides += 1
