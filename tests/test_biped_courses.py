@@ -16,7 +16,7 @@ import pytest
 
 from controllers.deadbeat.walking import walking_target
 from controllers.walker.climb import VirtualGround
-from controllers.walker.footholds import FootholdPlanner
+from controllers.walker.footholds import FALLBACK_SLOPE, PROBE, FootholdPlanner
 from leg_sim.commands.walk import walk
 from leg_sim.templates.walker import WalkerParams, stride_length
 from leg_sim.terrain import load_course
@@ -155,6 +155,58 @@ def test_a_steered_touchdown_angle_puts_the_templates_stride_on_the_aim():
     landed = foot + stride_length(template, 816.0, alpha, np.asarray(psi))
     assert landed == pytest.approx(aim, abs=0.02)
     assert plan.steer(stairs, template, 1.0, 816.0, psi, STAIRS_ANGLE)[0] == STAIRS_ANGLE
+
+
+def test_a_step_the_template_has_no_secant_for_is_steered_by_the_fallback_slope():
+    """Going down, a VLO high over the virtual ground and descending (seed 12's fifth
+    step down) has no template stride 0.03 rad steeper: the step is still turned, by
+    the miss over the stride's usual sensitivity, so its foot is aimed at the tread's
+    usable stretch and not at the tread's end (unsteered it landed 1 cm short of the
+    drop and the next step struck a riser)."""
+    stairs = load_course("biped_stairs").height
+    template = WalkerParams(80.0, 14000.0, 1.0, 9.81)
+    psi, energy, alpha = (0.9857, -0.394), 830.6, 1.172
+    step = stride_length(template, energy, alpha, np.asarray(psi))
+    assert math.isfinite(step)
+    assert math.isnan(stride_length(template, energy, alpha + PROBE, np.asarray(psi)))
+    plan = FootholdPlanner()
+    plan.residual = 0.113
+    foot = 10.883
+    predicted = foot + step + plan.residual  # 11.49 m: 1 cm before the drop at 11.5 m
+    goal = plan.target(stairs, predicted, plan.natural_step)
+    assert 11.25 <= goal <= 11.45  # 0.25 m past the drop behind, 0.05 m before the next
+    turned, aim = plan.steer(stairs, template, foot, energy, psi, alpha)
+    assert turned - alpha == pytest.approx((goal - predicted) / FALLBACK_SLOPE, abs=1e-12)
+    assert aim == pytest.approx(goal, abs=1e-9)
+
+
+def test_a_level_step_past_a_flight_of_stairs_is_known_from_the_map():
+    """The top landing's steps (their foothold, the one before and the next level, the
+    climb behind) are level steps past stairs; the step onto the landing, the last one
+    before the drop and the level approach before the first riser are not."""
+    stairs = load_course("biped_stairs").height
+    plan = FootholdPlanner()
+    for foot, level in ((7.75, True), (7.25, True), (6.75, False), (8.75, False),
+                        (3.25, False), (1.5, True)):  # fmt: skip
+        assert _on_stairs(foot).level(0.01) is level, foot
+    assert plan.past_edges(stairs, 7.75)  # the last riser, 6.5 m, is 1.25 m behind
+    assert plan.past_edges(stairs, 15.5)  # the last drop, 13 m
+    assert not plan.past_edges(stairs, 1.5)  # the approach: the stairs are ahead
+    assert not plan.past_edges(None, 7.75)
+
+
+@pytest.mark.parametrize("seed", [10, 49])
+def test_the_landing_between_the_flights_is_walked_on_the_return_map(seed):
+    """The return map's LQR plans the landing's level steps (their angles still
+    steered): the walk comes off the climb descending over the virtual ground (VLO
+    angle -0.3 to -0.5 rad), which the template's deadbeat, at a quarter of its plan,
+    carried across the landing; these seeds then struck a riser at the first step
+    down, and complete the course now."""
+    s = walk("biped_stairs", seed=seed).summary
+    assert s["status"] == "completed", s["message"]
+    before = walk("biped_stairs", seed=seed, gait_overrides={"landing_stabiliser": False})
+    assert before.summary["status"] == "hit_riser"
+    assert 8.7 < before.summary["distance"] < 9.7  # the hip at the first step down
 
 
 def test_the_map_tells_a_lifting_foot_of_the_riser_ahead():

@@ -174,6 +174,15 @@ class VirtualGround:
         up = ((h[1:] - h[:-1]) > rise).nonzero()[0]  # (np.diff and flatnonzero, undispatched)
         return float(0.5 * (xs[up[-1]] + xs[up[-1] + 1])) if len(up) else None
 
+    def level(self, tolerance: float) -> bool:
+        """Whether the stance foothold, the one before it and the next predicted (or
+        aimed at) stand within ``tolerance`` (m) of one height: a level step."""
+        if len(self.feet) < 2:
+            return False
+        here = self.feet[-1][1]
+        return (abs(self.feet[-2][1] - here) <= tolerance
+                and abs(self.next_height() - here) <= tolerance)  # fmt: skip
+
     def next_foothold(self) -> float:
         """The x (m) of the next foothold predicted (or aimed at)."""
         return float(self._points()[0][KEPT])

@@ -242,7 +242,8 @@ class WalkController(CompiledWalk, SwingLegs):
         steer = steer and plan.near_edges(ground.terrain, ground.feet[-1][0])
         brake = 0.0 if steer else self._push_brake()
         shed = brake * self.gait.push_brake_work  # J the stabiliser plans as gone
-        self.alpha = self.planner.plan(obs.time, y, vx, vz, not steer, shed)
+        stabilise = not steer or self._level_after_stairs()
+        self.alpha = self.planner.plan(obs.time, y, vx, vz, stabilise, shed)
         brake = self.planner.landing_brake(brake)  # the push planner's after a push
         self._past_vlo[i] = True
         ground.brake = brake
@@ -259,6 +260,17 @@ class WalkController(CompiledWalk, SwingLegs):
             self.alpha, aim = plan.steer(ground.terrain, self.template, ground.feet[-1][0],
                                          energy, (y, beta), self.alpha)  # fmt: skip
             ground.aim(aim)
+
+    def _level_after_stairs(self) -> bool:
+        """Whether the step from this VLO is a level one past a flight of stairs (the
+        gait's ``landing_stabiliser``; :mod:`~controllers.walker.params`, "Stairs"): the
+        stance foothold, the one before and the next predicted within
+        ``level_tolerance`` of one height, an edge within the steering's lookahead
+        behind. The return map's stabiliser plans such a step (its angle then steered as
+        any), where the template's deadbeat plans the other steered steps."""
+        g, ground = self.gait, self.ground
+        return bool(g.landing_stabiliser and ground.level(g.level_tolerance)
+                    and self.footholds.past_edges(ground.terrain, ground.feet[-1][0]))  # fmt: skip
 
     def _push_brake(self) -> float:
         """The coming landing's brake (m) after a push (:mod:`~controllers.walker.params`,

@@ -12,7 +12,7 @@ angle over the virtual ground, template energy), plus a residual learnt from the
 touchdowns (what the biped's steps exceed the template's by). It aims at the middle of
 the nearest tread's usable stretch (or at the nearest point of open ground before or
 past the stairs, where the prediction is not on it already) and turns the angle by one
-secant on the template's stride (about -2.2 m/rad: a steeper touchdown lands nearer),
+secant on the template's stride (about -1.7 m/rad: a steeper touchdown lands nearer),
 within ``span`` (rad). Away from stairs (no edge on the map within ``lookahead`` ahead
 or a step behind) it changes nothing.
 
@@ -30,6 +30,15 @@ from leg_sim.templates.walker import WalkerParams, stride_length
 
 #: The angle step (rad) of the secant on the template's stride length.
 PROBE = 0.03
+#: The stride's sensitivity to the touchdown angle (m/rad) a step is steered by where
+#: the template has no stride at the probe's angle: the median secant of the steered
+#: steps where it has one, -1.71 m/rad (quartiles -1.82 and -1.62; 271 steps of
+#: ``biped_stairs``, noise seeds 0-19). Going down, a VLO high over the virtual ground
+#: (0.98-1.0 m) and descending at 0.2-0.4 rad has no template stride 0.03 rad steeper;
+#: unsteered there, its foot landed at the tread's end, the next step reached for the
+#: tread after and struck a riser (noise seeds 0-159 of ``biped_stairs``: 143 complete
+#: without this, 158 with it, the same at -1.4 and -2.2 m/rad, 155 at -3).
+FALLBACK_SLOPE = -1.7
 
 
 def _stride(template: WalkerParams, energy: float, alpha: float,
@@ -80,6 +89,13 @@ class FootholdPlanner:
         jumps = (np.abs(h[1:] - h[:-1]) > self.edge).nonzero()[0]
         return 0.5 * (xs[jumps] + xs[jumps + 1])
 
+    def past_edges(self, terrain, foot_x: float) -> bool:
+        """Whether the map has an edge within ``lookahead`` (m) behind ``foot_x`` (m): a
+        flight of stairs just walked (False without a map)."""
+        if terrain is None:
+            return False
+        return len(self.edges(terrain, foot_x - self.lookahead, foot_x)) > 0
+
     def target(self, terrain, predicted: float, step: float) -> float | None:
         """The foothold (m) to aim for instead of ``predicted`` (m): the middle of the
         nearest usable stretch of a tread (from an edge plus ``land`` to the next edge
@@ -119,7 +135,8 @@ class FootholdPlanner:
         the template energy ``energy`` (J), the deadbeat's angle ``alpha`` (rad): the
         foothold predicted is the template's stride at ``alpha`` plus the residual of
         the last ones; where :meth:`target` asks for another, the angle turns by the
-        miss over the template's stride sensitivity (one secant), within ``span``."""
+        miss over the template's stride sensitivity (one secant; :data:`FALLBACK_SLOPE`
+        where the template has no stride at the probe's angle), within ``span``."""
         step = _stride(template, energy, alpha, psi)
         if not math.isfinite(step):
             self._predicted = None
@@ -133,8 +150,7 @@ class FootholdPlanner:
         other = _stride(template, energy, probe, psi)
         slope = (other - step) / (probe - alpha)
         if not math.isfinite(slope) or slope >= -0.1:
-            self._predicted = predicted
-            return alpha, predicted
+            slope = FALLBACK_SLOPE
         turn = min(max((goal - predicted) / slope, -self.span), self.span)
         self._predicted = predicted + slope * turn
         return alpha + turn, self._predicted

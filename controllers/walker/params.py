@@ -105,7 +105,17 @@ class WalkGait:
     hip gets to 10.32-11.92 m (the energy 833-968 J 1-3 steps down, a foot then strikes
     a riser); 5.56-6.70 m (before the brake) with a 0.04 m margin and the steering's
     span 0.08 rad; 3.60-4.39 m without the steering (0.04 m margin); 3.76-4.25 m with
-    none of this.
+    none of this. ``landing_stabiliser``: the return map's stabiliser, not the
+    template's deadbeat, plans a level step past a flight of stairs (its foothold, the
+    one before and the next within ``level_tolerance`` m of one height, an edge within
+    the steering's lookahead behind), the steering then turning its angle as any: the
+    walk comes off the climb descending over the virtual ground at -0.3 to -0.5 rad,
+    which the deadbeat at ``deadbeat_gain`` carried across the landing to the first
+    step down. Over noise seeds 0-159 of ``biped_stairs`` (with the steering's fallback
+    slope, :data:`controllers.walker.footholds.FALLBACK_SLOPE`) 158 complete with it,
+    134 without; planning the approach's level steps so too (no edge behind asked), 143:
+    15 walks struck a riser on the first treads, the climb's steering not meeting the
+    state the stabiliser brings to the stairs.
 
     Pushes (where the return map's stabiliser plans: :mod:`controllers.walker.stabiliser`):
     a VLO whose measured energy is more than ``push_gate`` (J) above the map's fixed
@@ -169,6 +179,8 @@ class WalkGait:
     foothold_steering: bool = True
     brake_drop: float = 0.07
     brake_time: float = 0.12
+    landing_stabiliser: bool = True
+    level_tolerance: float = 0.01
     push_gate: float = 6.0
     push_brake_work: float = 650.0
     push_brake_max: float = 0.05
@@ -196,6 +208,7 @@ class WalkGait:
         check_real("stair_knee_fall", self.stair_knee_fall, lo=0.05, hi=1.0)
         check_real("brake_drop", self.brake_drop, lo=0.0, hi=0.1)
         check_real("brake_time", self.brake_time, lo=0.01, hi=1.0)
+        check_real("level_tolerance", self.level_tolerance, lo=0.0, hi=0.1)
         check_real("push_gate", self.push_gate, lo=0.0, hi=1000.0)
         check_real("push_brake_work", self.push_brake_work, lo=1.0, hi=1e5)
         check_real("push_brake_max", self.push_brake_max, lo=0.0, hi=0.1)
