@@ -66,6 +66,13 @@ def check_positive(field: str, value: object) -> float:
     return check_real(field, value, lo=0.0, lo_open=True)
 
 
+def check_bool(field: str, value: object) -> bool:
+    """Return ``value`` if it is a bool (True or False), or raise InputError."""
+    if not isinstance(value, bool):
+        raise InputError(f"{field} must be true or false, got {_fmt(value)}.")
+    return value
+
+
 def check_int(field: str, value: object, *, lo: int | None = None, hi: int | None = None) -> int:
     """Return ``value`` as an int inside [lo, hi], or raise InputError."""
     if isinstance(value, bool) or not isinstance(value, Integral):

@@ -15,11 +15,14 @@ import numpy as np
 import pytest
 
 from controllers.deadbeat.walking import walking_target
+from controllers.walker import footholds
 from controllers.walker.climb import VirtualGround
 from controllers.walker.footholds import FALLBACK_SLOPE, PROBE, FootholdPlanner
+from controllers.walker.params import WalkGait
 from leg_sim.commands.walk import walk
 from leg_sim.templates.walker import WalkerParams, stride_length
 from leg_sim.terrain import load_course
+from leg_sim.validation import InputError
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -195,18 +198,53 @@ def test_a_level_step_past_a_flight_of_stairs_is_known_from_the_map():
     assert not plan.past_edges(None, 7.75)
 
 
+def _landing_vlo_angles(run) -> list[float]:
+    """The VLO angles (rad, over the virtual ground) of the steps whose stance foot is
+    on the top landing (7 m to 9 m), in order."""
+    touchdowns = [(e.time, e.foot_x) for e in run.result.of_kind("touchdown")]
+    angles = []
+    for record in run.controller.planner.records:
+        feet = [x for t, x in touchdowns if t < record.time]
+        if feet and 7.0 <= feet[-1] < 9.0:
+            angles.append(record.beta)
+    return angles
+
+
 @pytest.mark.parametrize("seed", [10, 49])
 def test_the_landing_between_the_flights_is_walked_on_the_return_map(seed):
     """The return map's LQR plans the landing's level steps (their angles still
     steered): the walk comes off the climb descending over the virtual ground (VLO
-    angle -0.3 to -0.5 rad), which the template's deadbeat, at a quarter of its plan,
-    carried across the landing; these seeds then struck a riser at the first step
-    down, and complete the course now."""
-    s = walk("biped_stairs", seed=seed).summary
-    assert s["status"] == "completed", s["message"]
-    before = walk("biped_stairs", seed=seed, gait_overrides={"landing_stabiliser": False})
-    assert before.summary["status"] == "hit_riser"
-    assert 8.7 < before.summary["distance"] < 9.7  # the hip at the first step down
+    angle -0.3 to -0.5 rad), and by the fourth landing VLO, the last before the drop,
+    it is back above -0.15 rad; the template's deadbeat, at a quarter of its plan,
+    carried the descent across (-0.35 rad or below there), and these seeds struck the
+    first riser down."""
+    run = walk("biped_stairs", seed=seed)
+    assert run.summary["status"] == "completed", run.summary["message"]
+    landing = _landing_vlo_angles(run)
+    assert landing[0] < -0.3 and landing[3] > -0.15
+    deadbeat = walk("biped_stairs", seed=seed, gait_overrides={"landing_stabiliser": False})
+    assert _landing_vlo_angles(deadbeat)[3] < -0.35
+
+
+def test_a_step_whose_stride_does_not_shorten_when_steeper_is_not_steered(monkeypatch):
+    """Where the template's stride is finite at the probe's angle but no shorter there
+    (a secant above -0.1 m/rad) the steering leaves the angle alone, and the fallback
+    slope is kept for a stride the template has none for."""
+    stairs = load_course("biped_stairs").height
+    monkeypatch.setattr(footholds, "_stride", lambda template, energy, alpha, psi: 0.5)
+    plan = FootholdPlanner()
+    template = WalkerParams(80.0, 14000.0, 1.0, 9.81)
+    alpha, aim = plan.steer(stairs, template, 10.99, 830.0, (0.98, -0.3), 1.2)
+    assert alpha == 1.2 and aim == pytest.approx(11.49, abs=1e-12)
+
+
+def test_a_gait_switch_must_be_a_bool():
+    """``landing_stabiliser="False"`` (a truthy string) is refused naming the field, as
+    is a level tolerance of a whole stair."""
+    with pytest.raises(InputError, match="landing_stabiliser must be true or false"):
+        WalkGait(landing_stabiliser="False")
+    with pytest.raises(InputError, match="level_tolerance"):
+        WalkGait(level_tolerance=0.1)
 
 
 def test_the_map_tells_a_lifting_foot_of_the_riser_ahead():

@@ -175,8 +175,9 @@ class VirtualGround:
         return float(0.5 * (xs[up[-1]] + xs[up[-1] + 1])) if len(up) else None
 
     def level(self, tolerance: float) -> bool:
-        """Whether the stance foothold, the one before it and the next predicted (or
-        aimed at) stand within ``tolerance`` (m) of one height: a level step."""
+        """Whether the foothold before the stance one and the next predicted (or aimed
+        at) each stand within ``tolerance`` (m) of the stance foothold's height: a level
+        step."""
         if len(self.feet) < 2:
             return False
         here = self.feet[-1][1]

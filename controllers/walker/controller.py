@@ -267,7 +267,9 @@ class WalkController(CompiledWalk, SwingLegs):
         stance foothold, the one before and the next predicted within
         ``level_tolerance`` of one height, an edge within the steering's lookahead
         behind. The return map's stabiliser plans such a step (its angle then steered as
-        any), where the template's deadbeat plans the other steered steps."""
+        any), where the template's deadbeat plans the other steered steps; its VLO, as
+        any the stabiliser plans, joins the push planner's reference
+        (:class:`~controllers.walker.push_map.PushPlanner`)."""
         g, ground = self.gait, self.ground
         return bool(g.landing_stabiliser and ground.level(g.level_tolerance)
                     and self.footholds.past_edges(ground.terrain, ground.feet[-1][0]))  # fmt: skip

@@ -148,12 +148,16 @@ class FootholdPlanner:
             return alpha, predicted
         probe = alpha + PROBE if goal < predicted else alpha - PROBE
         other = _stride(template, energy, probe, psi)
-        slope = (other - step) / (probe - alpha)
+        slope = (other - step) / (probe - alpha) if math.isfinite(other) else FALLBACK_SLOPE
         if not math.isfinite(slope) or slope >= -0.1:
-            slope = FALLBACK_SLOPE
+            # The template's stride does not shorten with a steeper touchdown here.
+            self._predicted = predicted
+            return alpha, predicted
         turn = min(max((goal - predicted) / slope, -self.span), self.span)
-        self._predicted = predicted + slope * turn
-        return alpha + turn, self._predicted
+        aim = predicted + slope * turn
+        # A fallback's aim is no template stride: its miss does not teach the residual.
+        self._predicted = aim if math.isfinite(other) else None
+        return alpha + turn, aim
 
     def landed(self, foot_x: float) -> None:
         """A foot landed at ``foot_x`` (m): its miss from the prediction (if one was

@@ -42,9 +42,9 @@ Units: J, rad, m, s, N m/rad, N m s/rad, N, N/J.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-from leg_sim.validation import check_real
+from leg_sim.validation import check_bool, check_real
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,9 @@ class WalkGait:
     ``return_map``: where the biped's own VLO return map was identified for this gait
     (:mod:`controllers.walker.stabiliser`: the default walk), its LQR stabiliser sets
     each touchdown angle and the push-off's energy goal instead of the template's
-    deadbeat, except on steps whose foothold is steered onto a tread (False: the
-    template's deadbeat everywhere; ``leg-sim walk --planner template``).
+    deadbeat, except on steps whose foothold is steered onto a tread but the level ones
+    past stairs (``landing_stabiliser``, "Stairs" below) (False: the template's deadbeat
+    everywhere; ``leg-sim walk --planner template``).
 
     Swing: ``swing_time`` (s), the swing path's duration from liftoff to the touchdown
     angle (a minimum-jerk path of the hip-to-sole line's angle); ``clearance`` (m), how
@@ -109,7 +110,7 @@ class WalkGait:
     template's deadbeat, plans a level step past a flight of stairs (its foothold, the
     one before and the next within ``level_tolerance`` m of one height, an edge within
     the steering's lookahead behind), the steering then turning its angle as any: the
-    walk comes off the climb descending over the virtual ground at -0.3 to -0.5 rad,
+    walk comes off the climb descending over the virtual ground at -0.2 to -0.5 rad,
     which the deadbeat at ``deadbeat_gain`` carried across the landing to the first
     step down. Over noise seeds 0-159 of ``biped_stairs`` (with the steering's fallback
     slope, :data:`controllers.walker.footholds.FALLBACK_SLOPE`) 158 complete with it,
@@ -208,7 +209,10 @@ class WalkGait:
         check_real("stair_knee_fall", self.stair_knee_fall, lo=0.05, hi=1.0)
         check_real("brake_drop", self.brake_drop, lo=0.0, hi=0.1)
         check_real("brake_time", self.brake_time, lo=0.01, hi=1.0)
-        check_real("level_tolerance", self.level_tolerance, lo=0.0, hi=0.1)
+        check_real("level_tolerance", self.level_tolerance, lo=0.0, hi=0.03)
+        for f in fields(self):
+            if f.type in ("bool", bool):  # a switch: True or False, not a truthy value
+                check_bool(f.name, getattr(self, f.name))
         check_real("push_gate", self.push_gate, lo=0.0, hi=1000.0)
         check_real("push_brake_work", self.push_brake_work, lo=1.0, hi=1e5)
         check_real("push_brake_max", self.push_brake_max, lo=0.0, hi=0.1)

@@ -140,7 +140,9 @@ class VloPlanner:
         """The touchdown angle (rad) for the coming step, planned at a VLO now; with
         ``stabilise`` False the template's deadbeat plans even where the return map's
         stabiliser is on (a step whose foothold is steered onto a tread: the map was
-        identified on open ground, and its feedback fights the steering's turn);
+        identified on open ground, and its feedback fights the steering's turn; the
+        controller keeps it True on a level step past stairs, its gait's
+        ``landing_stabiliser``);
         ``shed`` (J): what the coming landing's brake will take, which the stabiliser
         plans as gone (the map was identified without a brake). Where ``shed`` is over
         the gait's ``push_map_gate`` (a push) the push planner (:attr:`push`) plans
