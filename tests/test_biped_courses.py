@@ -136,6 +136,11 @@ def test_a_foothold_is_aimed_at_the_middle_of_its_treads_usable_stretch():
     # Going down a foot lands 0.25 m clear of the riser behind it (it slides back
     # against a nearer one) and may stand up to 0.05 m short of the next drop.
     assert plan.target(stairs, 9.2, 0.56) == pytest.approx(9.35, abs=0.011)
+    # Just past a tread's usable end, mid-flight: that tread's middle, not the point past
+    # the next riser where a window of one step either side ends (seed 20's fourth step
+    # up through the estimator: aimed at 4.6 m, the full span's turn, it struck a riser).
+    assert plan.target(stairs, 4.402, 0.56) == pytest.approx(4.2, abs=0.011)
+    assert plan.target(stairs, 2.9, 0.56) == pytest.approx(2.8, abs=0.011)  # before the stairs
     assert plan.target(stairs, 2.0, 0.56) is None  # a step and more before the stairs
     assert plan.target(stairs, 8.0, 0.56) is None  # the landing, 7 m to 9 m
     assert plan.target(None, 3.48, 0.56) is None

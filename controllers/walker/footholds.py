@@ -36,8 +36,9 @@ PROBE = 0.03
 #: ``biped_stairs``, noise seeds 0-19). Going down, a VLO high over the virtual ground
 #: (0.98-1.0 m) and descending at 0.2-0.4 rad has no template stride 0.03 rad steeper;
 #: unsteered there, its foot landed at the tread's end, the next step reached for the
-#: tread after and struck a riser (noise seeds 0-159 of ``biped_stairs``: 143 complete
-#: without this, 158 with it, the same at -1.4 and -2.2 m/rad, 155 at -3).
+#: tread after and struck a riser (noise seeds 0-159 of ``biped_stairs``, before the
+#: two-step look window of :meth:`FootholdPlanner.target`: 143 complete without this,
+#: 158 with it, the same at -1.4 and -2.2 m/rad, 155 at -3).
 FALLBACK_SLOPE = -1.7
 
 
@@ -100,14 +101,16 @@ class FootholdPlanner:
         """The foothold (m) to aim for instead of ``predicted`` (m): the middle of the
         nearest usable stretch of a tread (from an edge plus ``land`` to the next edge
         less ``lift``; ``drop_land`` and ``drop_lift`` at a drop), or the nearest point
-        of open ground (before the first edge or past the last within a step of
-        ``predicted``); None where ``predicted`` is on
-        open ground or no edge lies within a step of it (no stairs: the walk's step)."""
-        if terrain is None:
+        of open ground (at least ``step`` m without an edge) before the stairs' first
+        edge or past their last; None where ``predicted`` is on open ground or no edge
+        lies within a step of it (no stairs: the walk's step). Edges are looked for two
+        steps either side, so that a tread cut by one step's window is not taken for
+        open ground (with one, a foothold predicted 0.1 m past a tread's usable end
+        was aimed 0.1 m past the next riser, the whole span's turn away)."""
+        if terrain is None or len(self.edges(terrain, predicted - step, predicted + step)) == 0:
             return None
-        edges = self.edges(terrain, predicted - step, predicted + step)
-        if len(edges) == 0:
-            return None
+        lo, hi = predicted - 2.0 * step, predicted + 2.0 * step
+        edges = self.edges(terrain, lo, hi)
         rises = [float(terrain(float(x) + 0.02)) > float(terrain(float(x) - 0.02)) for x in edges]
         past = [
             e + (self.land if up else self.drop_land) for e, up in zip(edges, rises, strict=True)
@@ -115,10 +118,14 @@ class FootholdPlanner:
         short = [
             e - (self.lift if up else self.drop_lift) for e, up in zip(edges, rises, strict=True)
         ]
-        if predicted <= short[0] or predicted >= past[-1]:
+        open_before, open_after = edges[0] - lo > step, hi - edges[-1] > step
+        if (open_before and predicted <= short[0]) or (open_after and predicted >= past[-1]):
             return None
-        goals = [short[0], past[-1]]
-        goals += [0.5 * (a + b) for a, b in zip(past[:-1], short[1:], strict=True) if b > a]
+        goals = [0.5 * (a + b) for a, b in zip(past[:-1], short[1:], strict=True) if b > a]
+        goals += [short[0]] if open_before else []
+        goals += [past[-1]] if open_after else []
+        if not goals:
+            return None
         return float(min(goals, key=lambda c: abs(c - predicted)))
 
     def near_edges(self, terrain, foot_x: float) -> bool:

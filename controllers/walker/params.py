@@ -113,8 +113,10 @@ class WalkGait:
     walk comes off the climb descending over the virtual ground at -0.2 to -0.5 rad,
     which the deadbeat at ``deadbeat_gain`` carried across the landing to the first
     step down. Over noise seeds 0-159 of ``biped_stairs`` (with the steering's fallback
-    slope, :data:`controllers.walker.footholds.FALLBACK_SLOPE`) 158 complete with it,
-    134 without; planning the approach's level steps so too (no edge behind asked), 143:
+    slope, :data:`controllers.walker.footholds.FALLBACK_SLOPE`, before its two-step
+    look window: :meth:`~controllers.walker.footholds.FootholdPlanner.target`) 158
+    complete with it, 134 without; planning the approach's level steps so too (no edge
+    behind asked), 143:
     15 walks struck a riser on the first treads, the climb's steering not meeting the
     state the stabiliser brings to the stairs.
 
