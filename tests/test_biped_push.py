@@ -106,13 +106,16 @@ def test_an_unpushed_walk_stays_within_the_recovery_band():
 
 
 def test_no_landing_brakes_for_a_push_on_the_unpushed_courses():
-    """The rough course's bumps and the slope's ramps move the VLO energy (up to 1.8 J
-    and 3.3 J over the fixed point's on seed 0), well under the push gate: no landing
-    brakes for a push."""
-    for course in ("biped_rough", "biped_slope"):
-        run = walk(course, seed=0, max_time=12.0)
-        assert run.summary["status"] in ("timeout", "completed")
+    """The rough course's bumps and the slope's ramps move the VLO energy (up to 2.2 J
+    and 4.0 J over the fixed point's over noise seeds 0-79: seeds 35 and 6, walked here
+    end to end), under the 5 J push gate: no landing brakes for a push."""
+    for course, seed in (("biped_rough", 35), ("biped_slope", 6)):
+        run = walk(course, seed=seed)
+        assert run.summary["status"] == "completed"
         assert run.controller.push_brakes == [], course
+        fixed = run.controller.planner.stabiliser.rmap.fixed_point[2]
+        largest = max(r.energy for r in run.controller.planner.records[6:]) - fixed
+        assert 1.5 < largest < run.controller.gait.push_gate, (course, largest)
 
 
 def test_recovery_strides_counts_vlos_until_the_state_stays_in_the_band():
@@ -506,6 +509,22 @@ def test_pushes_at_mid_stance_recover_in_a_few_strides_with_the_push_map():
             assert run.summary["status"] == "timeout"
             strides = run.summary["push"]["recovery_strides"]
             assert strides is not None and strides <= most, (seed, impulse, strides)
+
+
+def test_a_5_n_s_push_crosses_the_gates_and_is_planned_back_within_3_strides():
+    """A 5 N s push at mid-stance lifts the VLO energy over the 5 J gates: the push
+    planner answers it and the walk is back in its band within 3 strides. Under the
+    earlier gates (6 J for the brake, 9 J for the planner) the LQR alone took 7-8."""
+    for seed, when in ((0, 5.053), (2, 5.055)):
+        push = TorsoPush(5.0, when)
+        run = walk(None, seed=seed, max_time=when + 12.0, push=push)
+        assert run.summary["status"] == "timeout"
+        assert run.controller.push_brakes  # the gate crossed: the next landing brakes
+        strides = run.summary["push"]["recovery_strides"]
+        assert strides is not None and strides <= 3, (seed, strides)
+        earlier = {"push_gate": 6.0, "push_map_gate": 9.0}
+        slow = walk(None, seed=seed, max_time=when + 12.0, push=push, gait_overrides=earlier)
+        assert slow.summary["push"]["recovery_strides"] >= 6, seed
 
 
 def test_the_residual_script_logs_the_planned_vlos_in_order_without_changing_the_walk():

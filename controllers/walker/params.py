@@ -122,8 +122,9 @@ class WalkGait:
 
     Pushes (where the return map's stabiliser plans: :mod:`controllers.walker.stabiliser`):
     a VLO whose measured energy is more than ``push_gate`` (J) above the map's fixed
-    point is taken as a push (the walk's own excess stays under 0.7 J on flat ground,
-    1.8 J on the rough course and 3.3 J on the slope, seed 0; a 20 N s push shows 12-24 J):
+    point is taken as a push (past its start the walk's own excess stays under 0.9 J on
+    flat ground, noise seeds 0-19, 2.2 J on the rough course and 4.0 J on the slope,
+    seeds 0-79; a 20 N s push shows 12-24 J, a 5 N s push crosses 5 J at its first VLO):
     the coming landing brakes as a stairs landing does, its nut extended by the excess
     over ``push_brake_work`` (J/m, what a brake sheds per metre of it) up to
     ``push_brake_max`` (m), and the stabiliser plans with that energy taken
@@ -143,9 +144,13 @@ class WalkGait:
     (:mod:`controllers.walker.push_map`, ``models/walk_push_map.json``) sets the
     touchdown angle, the energy goal and the landing's brake in the LQR's place (False:
     the LQR and the brake above). It starts where that excess is over ``push_map_gate``
-    (J): the unpushed walks' largest excess is 6.1 J (``biped_stairs`` seed 4, a landing
-    after the steps down, which the brake above takes), a 10 N s push's 6-13 J within
-    two VLOs, a 20 N s push's 6-28 J (120 probed pushes).
+    (J): a 10 N s push's is 6-13 J within two VLOs, a 20 N s push's 6-28 J (120 probed
+    pushes). Both gates stood at 6 and 9 J, over the 6.1 J of ``biped_stairs`` seed 4's
+    walk after its steps down; a 5 N s push, under both, took 7-8 strides back into the
+    band on the LQR alone (seeds 0-23 at mid-stance). At 5 J it takes 1-3 (120 of 120
+    pushes within 4, seeds 0-23 at five push times, mean 1.74), 1 J over the slope's
+    largest, and the 10 and 20 N s counts are the same; after the steps down the stairs
+    walk now brakes on some seeds, and completes as often (157 of seeds 0-159).
     """
 
     energy: float = 820.0
@@ -184,11 +189,11 @@ class WalkGait:
     brake_time: float = 0.12
     landing_stabiliser: bool = True
     level_tolerance: float = 0.01
-    push_gate: float = 6.0
+    push_gate: float = 5.0
     push_brake_work: float = 650.0
     push_brake_max: float = 0.05
     push_map: bool = True
-    push_map_gate: float = 9.0
+    push_map_gate: float = 5.0
 
     def __post_init__(self) -> None:
         check_real("energy", self.energy, lo=100.0, hi=5000.0)
