@@ -26,7 +26,10 @@ Identification quality: the next VLO of ``--held-out`` further pushed walks (noi
 each candidate bandwidth (the map keeps the best), beside the linear return map's
 (:mod:`controllers.walker.stabiliser`, brake left out). The draws are seeded, so the same
 command writes the same file. Run ``python scripts/walk_push_map.py`` (5-15 minutes
-on two cores).
+on two cores). The stored map was drawn with the push gates at 6 and 9 J and the push
+planner of that time; the planner has changed since and both gates stand at 5 J, so
+the same command now draws its rounds about today's planner: another map, not
+measured.
 """
 
 from __future__ import annotations
