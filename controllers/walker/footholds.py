@@ -155,7 +155,8 @@ class FootholdPlanner:
             return alpha, predicted
         probe = alpha + PROBE if goal < predicted else alpha - PROBE
         other = _stride(template, energy, probe, psi)
-        slope = (other - step) / (probe - alpha) if math.isfinite(other) else FALLBACK_SLOPE
+        fallback = not math.isfinite(other)
+        slope = FALLBACK_SLOPE if fallback else (other - step) / (probe - alpha)
         if not math.isfinite(slope) or slope >= -0.1:
             # The template's stride does not shorten with a steeper touchdown here.
             self._predicted = predicted
@@ -163,7 +164,7 @@ class FootholdPlanner:
         turn = min(max((goal - predicted) / slope, -self.span), self.span)
         aim = predicted + slope * turn
         # A fallback's aim is no template stride: its miss does not teach the residual.
-        self._predicted = aim if math.isfinite(other) else None
+        self._predicted = None if fallback else aim
         return alpha + turn, aim
 
     def landed(self, foot_x: float) -> None:
